@@ -1,0 +1,238 @@
+"""Command line: ``pinlocal expand | analyze | minors | check | show | plot`` (SPEC 5).
+
+Every command takes any model input of SPEC section 4.  Invalid input exits
+with status 2 and one line on stderr naming the file and the field; no
+traceback is ever printed (set ``PINLOCAL_DEBUG=1`` to see one).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from typing import Any, Callable, Sequence
+
+from .errors import ModelError, PinlocalError
+
+__all__ = ["main", "build_parser", "load_model"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _parse_set(items: Sequence[str] | None) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ModelError(f"--set {item}: expected NAME=VALUE")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _parse_q(text: str | None, where: str = "--at") -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        return [float(t) for t in text.replace(" ", "").split(",") if t != ""]
+    except ValueError:
+        raise ModelError(f"{where} {text}: expected comma-separated numbers") from None
+
+
+def load_model(args: argparse.Namespace):
+    """Load the model named on the command line, applying ``--closures``, ``--set``, ``--assemble``, ``--at``.
+
+    Returns ``(mechanism, q)`` where ``q`` is the configuration to work at
+    (``None``: the mechanism's own ``q0``).
+    """
+    from . import io
+    from .expr import parse_number
+    options: dict[str, Any] = {}
+    if getattr(args, "closures", None):
+        options["closures"] = args.closures
+    mech = io.load(args.model, **options)
+    values = _parse_set(getattr(args, "set", None))
+    if values:
+        parsed = {k: parse_number(v, {}, f"--set {k}") for k, v in values.items()}
+        mech = mech.substituted(parsed)
+    q = _parse_q(getattr(args, "at", None))
+    if q is not None and len(q) != mech.n:
+        raise ModelError(f"--at: {len(q)} values given, the model has {mech.n} joints ({', '.join(mech.joint_names)})")
+    if getattr(args, "assemble", False):
+        from .assembly import assemble
+        mech = assemble(mech, q)
+        q = None
+    return mech, q
+
+
+def _emit(args: argparse.Namespace, doc: dict, text: Callable[[], str]) -> None:
+    if getattr(args, "json", False):
+        json.dump(doc, sys.stdout, indent=None, separators=(",", ":"))
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(text() + "\n")
+
+
+def _positive_order(args: argparse.Namespace, value: int, flag: str = "--order") -> int:
+    if value < 1:
+        raise ModelError(f"{args.model}: {flag} {value}: must be an integer >= 1")
+    return value
+
+
+# ---------------------------------------------------------------- commands
+
+def cmd_expand(args: argparse.Namespace) -> int:
+    from .expansion import expand
+    from .report import expansion_json, expansion_latex, expansion_text
+    order = _positive_order(args, args.order)
+    mech, q = load_model(args)
+    e = expand(mech, order, q=q)
+    if args.latex:
+        sys.stdout.write(expansion_latex(e, args.tol or 0.0) + "\n")
+        return 0
+    _emit(args, expansion_json(e, args.tol or 0.0) if args.json else {}, lambda: expansion_text(e, args.tol or 0.0))
+    return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import analyze, analysis_json, analysis_text
+    if args.order is not None:
+        _positive_order(args, args.order)
+    mech, q = load_model(args)
+    result = analyze(mech, q=q, order=args.order, tol=args.tol)
+    _emit(args, analysis_json(result) if args.json else {}, lambda: analysis_text(result))
+    return 0
+
+
+def cmd_minors(args: argparse.Namespace) -> int:
+    from .minors import minors_json, minors_text, minor_differentials
+    order = _positive_order(args, args.order)
+    _positive_order(args, args.k, "--k")
+    mech, q = load_model(args)
+    result = minor_differentials(mech, args.k, order, q=q, tol=args.tol)
+    _emit(args, minors_json(result) if args.json else {}, lambda: minors_text(result))
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from .io.pinocchio import check_command
+    mech, q = load_model(args)
+    return check_command(mech, args, q)
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from .viz.meshcat_scene import show_command
+    mech, q = load_model(args)
+    return show_command(mech, args, q)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from .viz.plots import plot_command
+    mech, q = load_model(args)
+    return plot_command(mech, args, q)
+
+
+# ------------------------------------------------------------------ parser
+
+def _common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
+    p.add_argument("model", help="model file: .toml screw model, .urdf (+ closure YAML), .xml MJCF")
+    p.add_argument("--closures", metavar="FILE", help="loop-closure YAML for a URDF (default: robot.yaml beside it)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="parameter value (repeatable)")
+    p.add_argument("--tol", type=float, default=None,
+                   help="relative tolerance of rank/zero decisions in floating mode")
+    if json_flag:
+        p.add_argument("--json", action="store_true", help="print one JSON document")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="pinlocal", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version="pinlocal 0.1.0")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    p = sub.add_parser("expand", help="Taylor expansion of the loop constraints (SPEC 5.1)")
+    _common(p)
+    p.add_argument("--order", type=int, required=True, help="highest degree K")
+    p.add_argument("--latex", action="store_true", help="print LaTeX")
+    p.add_argument("--at", metavar="Q", help="expand at joint values Q (comma separated)")
+    p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
+    p.set_defaults(func=cmd_expand)
+
+    p = sub.add_parser("analyze", help="local DOF, branches, singularity type (SPEC 5.2)")
+    _common(p)
+    p.add_argument("--order", type=int, default=None, help="approximation order (default: automatic)")
+    p.add_argument("--at", metavar="Q", help="analyse at joint values Q (comma separated)")
+    p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
+    p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("minors", help="differentials of the Jacobian minors (SPEC 5.3)")
+    _common(p)
+    p.add_argument("--k", type=int, required=True, help="minor size")
+    p.add_argument("--order", type=int, required=True, help="highest differential N")
+    p.add_argument("--at", metavar="Q", help="at joint values Q (comma separated)")
+    p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
+    p.set_defaults(func=cmd_minors)
+
+    p = sub.add_parser("check", help="cross-check screws and loop residuals against Pinocchio")
+    _common(p)
+    p.add_argument("--samples", type=int, default=20, help="random configurations to test")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--at", metavar="Q", help="also check at joint values Q")
+    p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("show", help="meshcat scene of the configuration and its candidate motions")
+    _common(p, json_flag=False)
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained static page instead of serving")
+    p.add_argument("--order", type=int, default=None)
+    p.add_argument("--at", metavar="Q")
+    p.add_argument("--assemble", action="store_true")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("plot", help="2D sections/projections of V^nu and V near q0")
+    _common(p, json_flag=False)
+    p.add_argument("--vars", required=True, metavar="x1,x5", help="two joint variables")
+    p.add_argument("--order", type=int, default=None)
+    p.add_argument("--out", required=True, metavar="FIG.png|svg")
+    p.add_argument("--at", metavar="Q")
+    p.add_argument("--assemble", action="store_true")
+    p.set_defaults(func=cmd_plot)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help(sys.stderr)
+            return 2
+        return int(args.func(args) or 0)
+    except _UsageError as exc:
+        print(str(exc), file=sys.stderr)
+        return 2
+    except PinlocalError as exc:
+        print(f"pinlocal: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pinlocal: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as exc:  # noqa: BLE001 - one line, never a traceback
+        if os.environ.get("PINLOCAL_DEBUG"):
+            raise
+        print(f"pinlocal: internal error ({type(exc).__name__}: {exc}); "
+              "rerun with PINLOCAL_DEBUG=1 for details", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

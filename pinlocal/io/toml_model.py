@@ -1,0 +1,203 @@
+"""Loader of the TOML screw model (SPEC 4.1).
+
+Numbers may be integers, floats, rational strings (``"-3/2"``) or arithmetic
+of parameters and numbers (``"2*L"``); strings are parsed by
+:func:`pinlocal.expr.parse_number`, never evaluated.
+"""
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import sympy as sp
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from ..errors import ModelError
+from ..expr import parse_number
+from ..mechanism import JOINT_TYPES, Joint, Loop, Mechanism, fundamental_cycles
+from ..screws import helical_screw, prismatic_screw, revolute_screw
+
+__all__ = ["load_toml", "mechanism_from_dict"]
+
+_JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies"}
+
+
+def load_toml(path: str | os.PathLike) -> Mechanism:
+    """Read a TOML screw model.
+
+    Raises
+    ------
+    ModelError
+        With one line naming the file and the field at fault.
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ModelError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{path}: malformed TOML ({exc})") from None
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read ({exc.strerror})") from None
+    return mechanism_from_dict(data, source=path)
+
+
+def _vector(raw: Any, symbols: dict, where: str, size: int = 3) -> list[sp.Expr]:
+    if not isinstance(raw, list) or len(raw) != size:
+        raise ModelError(f"{where}: expected a list of {size} numbers")
+    return [parse_number(v, symbols, f"{where}[{i}]") for i, v in enumerate(raw)]
+
+
+def _check_unit(axis: list[sp.Expr], where: str) -> None:
+    norm2 = sp.expand(sum(a * a for a in axis))
+    if norm2.free_symbols:
+        raise ModelError(f"{where}: axis must be numeric (parameters are allowed in points and screws only)")
+    if norm2 == 0:
+        raise ModelError(f"{where}: zero axis")
+    if abs(float(norm2) - 1.0) > 1e-12 or (norm2.is_Rational and norm2 != 1):
+        raise ModelError(f"{where}: axis is not a unit vector (|axis|^2 = {norm2}); "
+                         "exact input cannot be normalised exactly")
+
+
+def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
+    """Build a :class:`Mechanism` from the parsed TOML document (see SPEC 4.1)."""
+    if not isinstance(data, dict):
+        raise ModelError(f"{source}: not a TOML table")
+    name = data.get("name", os.path.splitext(os.path.basename(source))[0])
+    if not isinstance(name, str):
+        raise ModelError(f"{source}: name: expected a string")
+    description = data.get("description", "")
+    params_raw = data.get("parameters", {})
+    if not isinstance(params_raw, dict):
+        raise ModelError(f"{source}: parameters: expected a table")
+    symbols: dict[str, sp.Symbol] = {}
+    values: dict[str, sp.Expr] = {}
+    for pname, pval in params_raw.items():
+        if not pname.isidentifier() or pname.startswith("_"):
+            raise ModelError(f"{source}: parameters.{pname}: not a valid parameter name")
+        if pname in [f"x{i}" for i in range(1, 1000)]:
+            raise ModelError(f"{source}: parameters.{pname}: name clashes with a joint variable")
+        symbols[pname] = sp.Symbol(pname)
+        values[pname] = parse_number(pval, {}, f"{source}: parameters.{pname}")
+
+    joints_raw = data.get("joint")
+    if not isinstance(joints_raw, list) or not joints_raw:
+        raise ModelError(f"{source}: joint: at least one [[joint]] table is required")
+    joints: list[Joint] = []
+    names: list[str] = []
+    for k, jr in enumerate(joints_raw):
+        where = f"{source}: joint[{k + 1}]"
+        if not isinstance(jr, dict):
+            raise ModelError(f"{where}: expected a table")
+        extra = set(jr) - _JOINT_KEYS
+        if extra:
+            raise ModelError(f"{where}: unknown field '{sorted(extra)[0]}'")
+        jname = jr.get("name", str(k + 1))
+        if not isinstance(jname, (str, int)) or isinstance(jname, bool):
+            raise ModelError(f"{where}.name: expected a string")
+        jname = str(jname)
+        if jname in names:
+            raise ModelError(f"{where}.name: duplicate joint name '{jname}'")
+        if jname.startswith("-"):
+            raise ModelError(f"{where}.name: a joint name may not start with '-'")
+        where = f"{source}: joint '{jname}'"
+        jtype = jr.get("type", "revolute")
+        if jtype not in JOINT_TYPES:
+            raise ModelError(f"{where}.type: '{jtype}' is not one of {', '.join(JOINT_TYPES)}")
+        if "screw" in jr:
+            if "axis" in jr or "point" in jr or "pitch" in jr:
+                raise ModelError(f"{where}: give either screw or axis/point/pitch, not both")
+            screw = _vector(jr["screw"], symbols, f"{where}.screw", 6)
+            w = screw[:3]
+            if jtype == "prismatic":
+                if any(sp.expand(e) != 0 for e in w):
+                    raise ModelError(f"{where}.screw: a prismatic screw has zero angular part")
+                _check_unit(screw[3:], f"{where}.screw")
+            else:
+                _check_unit(w, f"{where}.screw")
+        else:
+            if "axis" not in jr:
+                raise ModelError(f"{where}.axis: missing (or give screw)")
+            axis = _vector(jr["axis"], symbols, f"{where}.axis")
+            _check_unit(axis, f"{where}.axis")
+            if jtype == "prismatic":
+                if "pitch" in jr:
+                    raise ModelError(f"{where}.pitch: only helical joints have a pitch")
+                screw = prismatic_screw(axis)
+            else:
+                if "point" not in jr:
+                    raise ModelError(f"{where}.point: missing")
+                point = _vector(jr["point"], symbols, f"{where}.point")
+                if jtype == "helical":
+                    if "pitch" not in jr:
+                        raise ModelError(f"{where}.pitch: missing for a helical joint")
+                    pitch = parse_number(jr["pitch"], symbols, f"{where}.pitch")
+                    screw = helical_screw(axis, point, pitch)
+                else:
+                    if "pitch" in jr:
+                        raise ModelError(f"{where}.pitch: only helical joints have a pitch")
+                    screw = revolute_screw(axis, point)
+        bodies = jr.get("bodies")
+        if bodies is not None:
+            if (not isinstance(bodies, list) or len(bodies) != 2
+                    or not all(isinstance(b, str) for b in bodies)):
+                raise ModelError(f"{where}.bodies: expected two body names")
+            if bodies[0] == bodies[1]:
+                raise ModelError(f"{where}.bodies: a joint must connect two different bodies")
+            bodies = (bodies[0], bodies[1])
+        joints.append(Joint(jname, jtype, tuple(sp.expand(e) for e in screw), bodies))
+        names.append(jname)
+
+    loops_raw = data.get("loop")
+    loops: list[Loop] = []
+    if loops_raw is not None:
+        if not isinstance(loops_raw, list) or not loops_raw:
+            raise ModelError(f"{source}: loop: expected [[loop]] tables")
+        for k, lr in enumerate(loops_raw):
+            where = f"{source}: loop[{k + 1}]"
+            if not isinstance(lr, dict):
+                raise ModelError(f"{where}: expected a table")
+            lname = str(lr.get("name", f"L{k + 1}"))
+            where = f"{source}: loop '{lname}'"
+            seq = lr.get("joints")
+            if not isinstance(seq, list) or len(seq) < 2:
+                raise ModelError(f"{where}.joints: expected a list of at least two joint names")
+            idx, signs = [], []
+            for entry in seq:
+                token = str(entry).strip()
+                sgn = 1
+                if token.startswith("-"):
+                    sgn, token = -1, token[1:].strip()
+                elif token.startswith("+"):
+                    token = token[1:].strip()
+                if token not in names:
+                    raise ModelError(f"{where}.joints: unknown joint '{token}'")
+                j = names.index(token)
+                if j in idx:
+                    raise ModelError(f"{where}.joints: joint '{token}' occurs twice")
+                idx.append(j)
+                signs.append(sgn)
+            loops.append(Loop(lname, tuple(idx), tuple(signs)))
+    else:
+        if any(j.bodies is None for j in joints):
+            missing = next(j.name for j in joints if j.bodies is None)
+            raise ModelError(f"{source}: joint '{missing}'.bodies: needed when no [[loop]] is given")
+        cycles = fundamental_cycles([j.bodies for j in joints], where=source)
+        if not cycles:
+            raise ModelError(f"{source}: the joints form no closed loop")
+        for k, (idx, signs) in enumerate(cycles):
+            loops.append(Loop(f"L{k + 1}", idx, signs))
+
+    used = {j for lp in loops for j in lp.joints}
+    unused = [joints[j].name for j in range(len(joints)) if j not in used]
+    if unused:
+        raise ModelError(f"{source}: joint '{unused[0]}' lies in no loop")
+
+    return Mechanism(name=name, joints=tuple(joints), loops=tuple(loops),
+                     parameters=tuple(symbols), parameter_values=values,
+                     description=str(description), source=source)

@@ -1,0 +1,317 @@
+"""The immutable description of a lower-pair linkage: joints, screws, fundamental cycles.
+
+A :class:`Mechanism` is what the linkage *is* (like Pinocchio's ``Model``);
+it never changes during a computation.  Expansions, local systems and
+analyses are separate result objects computed from it.
+
+Conventions (SPEC section 2): joint screws ``Y_i`` are omega first and given
+in the world frame at the reference configuration ``q = 0``; loop ``l`` is
+an ordered list of joints with traversal signs ``s_j`` and
+``f_l(q) = prod_j exp(s_j q_j hat(Y_j))`` (seed eq. f, fl).  The
+configuration of interest ``q0`` is ``0`` for screw models and the assembled
+configuration for robots; joint variables ``x_i`` are the coordinates of
+``q - q0``, ``x_i`` belonging to ``joint_names[i-1]``.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field, replace
+from typing import Mapping, Sequence
+
+import numpy as np
+import sympy as sp
+
+from .errors import ModelError, NotClosedError
+from .expr import is_exact
+from .screws import Ad, exp_screw
+
+__all__ = ["Joint", "Loop", "Mechanism", "fundamental_cycles", "JOINT_TYPES"]
+
+JOINT_TYPES = ("revolute", "prismatic", "helical")
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One 1-DOF lower pair.
+
+    Attributes
+    ----------
+    name : str
+    type : {"revolute", "prismatic", "helical"}
+    screw : tuple of 6 sympy expressions
+        Reference screw ``Y = (w; v)`` in the world frame at ``q = 0``.
+        Entries are exact rationals, floats, or polynomials in the parameters.
+    bodies : (str, str) or None
+        ``(A, B)``: the joint moves body B relative to body A.
+    """
+
+    name: str
+    type: str
+    screw: tuple
+    bodies: tuple[str, str] | None = None
+
+
+@dataclass(frozen=True)
+class Loop:
+    """A fundamental cycle: joint indices in traversal order with signs ``s_j``."""
+
+    name: str
+    joints: tuple[int, ...]
+    signs: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.joints) != len(self.signs):
+            raise ValueError("Loop: joints and signs differ in length")
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    """A closed-loop linkage of 1-DOF lower pairs (immutable).
+
+    Attributes
+    ----------
+    name : str
+    joints : tuple of Joint
+    loops : tuple of Loop
+        The ``gamma`` fundamental cycles.
+    parameters : tuple of str
+        Symbolic parameters that may occur in screw entries.
+    parameter_values : mapping of str to sympy number
+        Default values, substituted by :meth:`substituted` for analysis.
+    q0 : tuple of float or None
+        Configuration of interest in the joint variables of the screws;
+        ``None`` means ``q = 0`` (the reference configuration itself).
+    description, source : str
+        Where the geometry comes from; the file it was read from.
+    """
+
+    name: str
+    joints: tuple[Joint, ...]
+    loops: tuple[Loop, ...]
+    parameters: tuple[str, ...] = ()
+    parameter_values: Mapping[str, sp.Expr] = field(default_factory=dict)
+    q0: tuple[float, ...] | None = None
+    description: str = ""
+    source: str = ""
+
+    # ------------------------------------------------------------------ basic
+    @property
+    def n(self) -> int:
+        """Number of joint variables."""
+        return len(self.joints)
+
+    @property
+    def gamma(self) -> int:
+        """Number of fundamental cycles."""
+        return len(self.loops)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [j.name for j in self.joints]
+
+    def joint_index(self, name: str) -> int:
+        for i, j in enumerate(self.joints):
+            if j.name == name:
+                return i
+        raise KeyError(name)
+
+    @property
+    def exact(self) -> bool:
+        """True when every screw entry and parameter value is an exact rational
+        and the configuration of interest is the reference one."""
+        if self.q0 is not None and any(v != 0 for v in self.q0):
+            return False
+        for j in self.joints:
+            if not all(is_exact(e) for e in j.screw):
+                return False
+        return all(is_exact(sp.sympify(v)) for v in self.parameter_values.values())
+
+    @property
+    def symbols(self) -> list[sp.Symbol]:
+        return [sp.Symbol(p) for p in self.parameters]
+
+    def substituted(self, values: Mapping[str, object] | None = None) -> "Mechanism":
+        """The mechanism with parameters replaced by numbers (defaults, updated by ``values``)."""
+        vals = {k: sp.sympify(v) for k, v in self.parameter_values.items()}
+        for k, v in (values or {}).items():
+            if k not in self.parameters:
+                raise ModelError(f"{self.source or self.name}: --set names unknown parameter '{k}'")
+            vals[k] = v if isinstance(v, sp.Basic) else sp.nsimplify(v) if isinstance(v, (int, str)) else sp.Float(v)
+        missing = [p for p in self.parameters if p not in vals]
+        if missing:
+            raise ModelError(f"{self.source or self.name}: parameter '{missing[0]}' has no value (use --set)")
+        sub = {sp.Symbol(k): vals[k] for k in self.parameters}
+        joints = tuple(replace(j, screw=tuple(sp.expand(sp.sympify(e).subs(sub)) for e in j.screw))
+                       for j in self.joints)
+        return replace(self, joints=joints, parameters=(), parameter_values={})
+
+    # ------------------------------------------------------------ numeric
+    def screw_array(self) -> np.ndarray:
+        """Reference screws as a float array of shape ``(n, 6)`` (parameters at their values)."""
+        m = self.substituted() if self.parameters else self
+        return np.array([[float(e) for e in j.screw] for j in m.joints], dtype=float)
+
+    def configuration(self, q: Sequence[float] | None = None) -> np.ndarray:
+        """``q`` as an array of shape ``(n,)``; ``None`` gives ``q0``."""
+        if q is None:
+            q = self.q0 if self.q0 is not None else np.zeros(self.n)
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise ModelError(f"{self.source or self.name}: configuration has {q.size} values, expected {self.n}")
+        return q
+
+    def loop_prefix_transforms(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
+        """``G_1, ..., G_m`` with ``G_k = prod_{j<=k} exp(s_j q_j hat(Y_j))`` along loop ``l``; shape ``(m, 4, 4)``."""
+        Y = self.screw_array()
+        q = self.configuration(q)
+        loop = self.loops[l]
+        g = np.eye(4)
+        out = np.empty((len(loop.joints), 4, 4))
+        for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
+            g = g @ exp_screw(s * Y[j], q[j])
+            out[k] = g
+        return out
+
+    def loop_transform(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
+        """``f_l(q)`` (seed eq. fl) as a 4x4 array."""
+        pre = self.loop_prefix_transforms(l, q)
+        return pre[-1] if len(pre) else np.eye(4)
+
+    def loop_screws(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
+        """Signed instantaneous screws ``s_j S_j(q) = s_j Ad_{G_j(q)} Y_j`` of loop ``l`` (seed eq. Si); shape ``(m, 6)``.
+
+        These are the non-zero columns of ``J_l`` in loop order.  Since
+        ``exp(s_j q_j Y_j)`` commutes with ``Y_j`` the prefix may include joint ``j``.
+        """
+        Y = self.screw_array()
+        loop = self.loops[l]
+        pre = self.loop_prefix_transforms(l, q)
+        return np.array([s * (Ad(pre[k]) @ Y[j]) for k, (j, s) in enumerate(zip(loop.joints, loop.signs))]).reshape(-1, 6)
+
+    def jacobian(self, q: Sequence[float] | None = None) -> np.ndarray:
+        """Overall constraint Jacobian ``J`` (seed eq. J), shape ``(6 gamma, n)``, floats."""
+        J = np.zeros((6 * self.gamma, self.n))
+        for l, loop in enumerate(self.loops):
+            S = self.loop_screws(l, q)
+            for k, j in enumerate(loop.joints):
+                J[6 * l:6 * l + 6, j] += S[k]
+        return J
+
+    def closure_residual(self, q: Sequence[float] | None = None) -> float:
+        """Largest entry of ``f_l(q) - I`` over all loops."""
+        res = 0.0
+        for l in range(self.gamma):
+            res = max(res, float(np.max(np.abs(self.loop_transform(l, q) - np.eye(4)))))
+        return res
+
+    def require_closed(self, q: Sequence[float] | None = None, tol: float = 1e-9) -> float:
+        """Raise :class:`NotClosedError` naming the first open loop; return the residual."""
+        scale = max(1.0, float(np.max(np.abs(self.screw_array()))) if self.n else 1.0)
+        res = 0.0
+        for l, loop in enumerate(self.loops):
+            r = float(np.max(np.abs(self.loop_transform(l, q) - np.eye(4))))
+            if r > tol * scale:
+                raise NotClosedError(
+                    f"{self.source or self.name}: loop '{loop.name}' does not close at the configuration "
+                    f"of interest (residual {r:.3g}); use --assemble or --at")
+            res = max(res, r)
+        return res
+
+
+def fundamental_cycles(joint_bodies: Sequence[tuple[str, str]], ground: str | None = None,
+                       where: str = "model") -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """Fundamental cycles of the topological graph (bodies = vertices, joints = edges).
+
+    A spanning tree is grown breadth-first from the ground body; each
+    co-tree joint closes one cycle.  The cycle is traversed from the last
+    common tree ancestor of its two bodies out along the tree to body A of
+    the co-tree joint, across it to B, and back along the tree: joints passed
+    from their body A to their body B get sign +1, the others -1.
+
+    Parameters
+    ----------
+    joint_bodies : sequence of (A, B)
+        For each joint, the body it moves relative to (A) and the moved body (B).
+    ground : str, optional
+        Root of the spanning tree; default "ground" if present, else the first body named.
+
+    Returns
+    -------
+    list of (joints, signs)
+        One tuple of joint indices and one tuple of signs per co-tree joint,
+        in increasing co-tree joint order.
+
+    Examples
+    --------
+    >>> fundamental_cycles([("ground", "a"), ("a", "b"), ("b", "c"), ("ground", "c")])
+    [((0, 1, 2, 3), (1, 1, 1, -1))]
+    """
+    bodies: list[str] = []
+    for a, b in joint_bodies:
+        for x in (a, b):
+            if x not in bodies:
+                bodies.append(x)
+    if not bodies:
+        return []
+    root = ground if ground is not None else ("ground" if "ground" in bodies else bodies[0])
+    adj: dict[str, list[tuple[int, str]]] = {b: [] for b in bodies}
+    for j, (a, b) in enumerate(joint_bodies):
+        if a == b:
+            raise ModelError(f"{where}: joint {j + 1} connects body '{a}' to itself")
+        adj[a].append((j, b))
+        adj[b].append((j, a))
+    parent: dict[str, tuple[int, str] | None] = {root: None}
+    depth = {root: 0}
+    tree: set[int] = set()
+    queue = deque([root])
+    while queue:
+        u = queue.popleft()
+        for j, v in sorted(adj[u]):
+            if v not in parent:
+                parent[v] = (j, u)
+                depth[v] = depth[u] + 1
+                tree.add(j)
+                queue.append(v)
+    unreached = [b for b in bodies if b not in parent]
+    if unreached:
+        raise ModelError(f"{where}: body '{unreached[0]}' is not connected to '{root}'")
+
+    def path_up(b: str) -> list[tuple[int, str]]:
+        """Joints from body b up to the root, each with the body it enters going up."""
+        out = []
+        while parent[b] is not None:
+            j, p = parent[b]
+            out.append((j, p))
+            b = p
+        return out
+
+    def sign(j: int, frm: str) -> int:
+        return 1 if joint_bodies[j][0] == frm else -1
+
+    cycles = []
+    for c in range(len(joint_bodies)):
+        if c in tree:
+            continue
+        a, b = joint_bodies[c]
+        up_a, up_b = path_up(a), path_up(b)
+        anc_a = [a] + [p for _, p in up_a]
+        anc_b = [b] + [p for _, p in up_b]
+        set_b = set(anc_b)
+        lca = next(x for x in anc_a if x in set_b)
+        # down from the common ancestor to A (reverse of A's upward path)
+        seg_a = []
+        x = a
+        while x != lca:
+            j, p = parent[x]
+            seg_a.append((j, sign(j, p)))
+            x = p
+        seg_a.reverse()
+        seg_b = []
+        x = b
+        while x != lca:
+            j, p = parent[x]
+            seg_b.append((j, sign(j, x)))
+            x = p
+        seq = seg_a + [(c, 1)] + seg_b
+        cycles.append((tuple(j for j, _ in seq), tuple(s for _, s in seq)))
+    return cycles

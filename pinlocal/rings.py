@@ -1,0 +1,339 @@
+"""Coefficient rings for the expansion engine.
+
+The engine (:mod:`pinlocal.expansion`) is written once over "a commutative
+ring whose elements support ``+``, ``-``, ``*``".  A ring object supplies
+the three things the recursion needs from outside: constants (screw entries),
+the joint variables ``x_j`` of a loop, and zero.  Three rings are provided:
+
+``NumericRing``
+    Elements are float arrays of shape ``(B,)``: the differentials evaluated
+    at ``B`` numeric directions ``x`` at once.
+``ExactRing``
+    Elements are python-flint ``fmpq_mpoly`` in the joint variables followed
+    by the symbolic parameters: exact rational polynomial coefficients.
+``FloatPolyRing``
+    Elements are :class:`FPoly`, dense floating polynomials (one coefficient
+    vector per degree) in the loop's own variables, embedded into all joint
+    variables on output.  Used for models given in floats.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from itertools import combinations_with_replacement
+from math import comb
+from typing import Any, Iterable, Sequence
+
+import flint
+import numpy as np
+import sympy as sp
+
+__all__ = ["NumericRing", "ExactRing", "FloatPolyRing", "FPoly", "monomials",
+           "sympy_to_fmpq_mpoly", "fmpq_mpoly_to_sympy"]
+
+
+# --------------------------------------------------------------------------
+# numeric evaluation at many directions
+# --------------------------------------------------------------------------
+
+class NumericRing:
+    """Differentials evaluated at directions ``X`` of shape ``(B, n)``."""
+
+    exact = False
+
+    def __init__(self, X: np.ndarray):
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X[None, :]
+        self.X = X
+
+    def constant(self, value: Any, joints: Sequence[int] = ()) -> float:
+        return float(value)
+
+    def zero(self, joints: Sequence[int] = ()) -> float:
+        return 0.0
+
+    def variables(self, joints: Sequence[int]) -> list:
+        return [self.X[:, j] for j in joints]
+
+    def to_array(self, c: Any) -> np.ndarray:
+        """Broadcast a coefficient (scalar or ``(B,)``) to shape ``(B,)``."""
+        return np.broadcast_to(np.asarray(c, dtype=float), (self.X.shape[0],)).copy()
+
+    def scale(self, c: Any, factor: Any) -> Any:
+        return c * float(factor)
+
+
+# --------------------------------------------------------------------------
+# exact polynomials
+# --------------------------------------------------------------------------
+
+def sympy_to_fmpq_mpoly(expr: sp.Expr, ctx: flint.fmpq_mpoly_ctx, symbols: Sequence[sp.Symbol],
+                        offset: int) -> flint.fmpq_mpoly:
+    """Convert a polynomial in ``symbols`` with rational coefficients to ``fmpq_mpoly``.
+
+    ``symbols[i]`` becomes generator ``offset + i`` of ``ctx``.
+    """
+    expr = sp.expand(sp.sympify(expr))
+    if not expr.free_symbols:
+        r = sp.Rational(expr)
+        return ctx.constant(flint.fmpq(int(r.p), int(r.q)))
+    poly = sp.Poly(expr, *symbols)
+    nv = ctx.nvars()
+    out = {}
+    for mon, coeff in poly.terms():
+        e = [0] * nv
+        for i, m in enumerate(mon):
+            e[offset + i] = int(m)
+        r = sp.Rational(coeff)
+        out[tuple(e)] = flint.fmpq(int(r.p), int(r.q))
+    return ctx.from_dict(out)
+
+
+def fmpq_mpoly_to_sympy(p: flint.fmpq_mpoly, gens: Sequence[sp.Symbol]) -> sp.Expr:
+    """Convert ``fmpq_mpoly`` to a sympy expression in ``gens`` (display only)."""
+    out = sp.Integer(0)
+    for mon, c in p.terms():
+        t = sp.Rational(int(c.p), int(c.q))
+        for g, e in zip(gens, mon):
+            if e:
+                t *= g ** int(e)
+        out += t
+    return out
+
+
+class ExactRing:
+    """Exact rational polynomials in ``x_1..x_n`` followed by the parameters."""
+
+    exact = True
+
+    def __init__(self, n: int, parameters: Sequence[str] = ()):
+        self.n = n
+        self.parameters = tuple(parameters)
+        names = tuple(f"x{i + 1}" for i in range(n)) + self.parameters
+        self.ctx = flint.fmpq_mpoly_ctx.get(names, "deglex")
+        self._gens = self.ctx.gens()
+        self._symbols = [sp.Symbol(p) for p in self.parameters]
+        self._zero = self.ctx.constant(0)
+
+    def constant(self, value: Any, joints: Sequence[int] = ()) -> flint.fmpq_mpoly:
+        return sympy_to_fmpq_mpoly(value, self.ctx, self._symbols, self.n)
+
+    def zero(self, joints: Sequence[int] = ()) -> flint.fmpq_mpoly:
+        return self._zero
+
+    def variables(self, joints: Sequence[int]) -> list:
+        return [self._gens[j] for j in joints]
+
+    def scale(self, c: Any, factor: Any) -> Any:
+        if isinstance(factor, sp.Rational):
+            factor = flint.fmpq(int(factor.p), int(factor.q))
+        return c * factor
+
+    def terms(self, c: flint.fmpq_mpoly, joints: Sequence[int] | None = None) -> list[tuple[tuple[int, ...], Any]]:
+        """``[(exponents, fmpq)]``, exponents over the joint variables then the parameters."""
+        if isinstance(c, (int, float)):
+            return [] if c == 0 else [((0,) * self.ctx.nvars(), flint.fmpq(c))]
+        return [(tuple(int(e) for e in m), q) for m, q in c.terms()]
+
+    def sympy(self, c: Any) -> sp.Expr:
+        gens = [sp.Symbol(f"x{i + 1}") for i in range(self.n)] + self._symbols
+        if isinstance(c, int):
+            return sp.Integer(c)
+        return fmpq_mpoly_to_sympy(c, gens)
+
+
+# --------------------------------------------------------------------------
+# floating polynomials
+# --------------------------------------------------------------------------
+
+@lru_cache(maxsize=None)
+def monomials(m: int, d: int) -> np.ndarray:
+    """Exponent vectors of the monomials of degree ``d`` in ``m`` variables, shape ``(C(m+d-1, d), m)``.
+
+    Ordered by :func:`itertools.combinations_with_replacement` of the
+    variable indices (graded reverse lexicographic on the sorted index tuple).
+    """
+    n_mon = comb(m + d - 1, d) if m else (1 if d == 0 else 0)
+    out = np.zeros((n_mon, m), dtype=np.int16)
+    for k, idx in enumerate(combinations_with_replacement(range(m), d)):
+        for i in idx:
+            out[k, i] += 1
+    return out
+
+
+@lru_cache(maxsize=None)
+def _index_lookup(m: int, d: int):
+    """A function mapping exponent arrays ``(N, m)`` of degree ``d`` to monomial indices."""
+    mons = monomials(m, d)
+    base = d + 1
+    if m == 0:
+        return lambda e: np.zeros(len(e), dtype=np.int64)
+    if m * np.log2(base) < 62:
+        weights = base ** np.arange(m, dtype=np.int64)
+        codes = mons.astype(np.int64) @ weights
+        order = np.argsort(codes)
+        sorted_codes = codes[order]
+
+        def lookup(e: np.ndarray) -> np.ndarray:
+            return order[np.searchsorted(sorted_codes, e.astype(np.int64) @ weights)]
+        return lookup
+    table = {tuple(row): k for k, row in enumerate(mons.tolist())}
+
+    def lookup_dict(e: np.ndarray) -> np.ndarray:
+        return np.fromiter((table[tuple(row)] for row in e.tolist()), dtype=np.int64, count=len(e))
+    return lookup_dict
+
+
+@lru_cache(maxsize=None)
+def _product_index(m: int, a: int, b: int) -> np.ndarray:
+    """Index of ``mon_a[i] * mon_b[j]`` among the degree ``a+b`` monomials, shape ``(N_a * N_b,)``."""
+    ea, eb = monomials(m, a), monomials(m, b)
+    e = (ea[:, None, :] + eb[None, :, :]).reshape(-1, m)
+    return _index_lookup(m, a + b)(e)
+
+
+class FPoly:
+    """Floating polynomial in ``m`` variables: ``{degree: coefficient vector}``.
+
+    Coefficient vectors follow :func:`monomials`.  Supports ``+ - *`` with
+    other FPolys and with numbers; ``truncate`` drops degrees above a bound.
+    """
+
+    __slots__ = ("m", "c")
+
+    def __init__(self, m: int, coeffs: dict[int, np.ndarray] | None = None):
+        self.m = m
+        self.c = coeffs if coeffs is not None else {}
+
+    # construction
+    @classmethod
+    def constant(cls, m: int, value: float) -> "FPoly":
+        return cls(m, {0: np.array([float(value)])}) if value != 0 else cls(m)
+
+    @classmethod
+    def variable(cls, m: int, i: int) -> "FPoly":
+        v = np.zeros(m)
+        v[i] = 1.0  # monomials(m, 1) is the identity ordering
+        return cls(m, {1: v})
+
+    # arithmetic
+    def _coerce(self, other: Any) -> "FPoly":
+        if isinstance(other, FPoly):
+            return other
+        return FPoly.constant(self.m, float(other))
+
+    def __add__(self, other: Any) -> "FPoly":
+        o = self._coerce(other)
+        out = dict(self.c)
+        for d, v in o.c.items():
+            out[d] = out[d] + v if d in out else v
+        return FPoly(self.m, out)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> "FPoly":
+        return FPoly(self.m, {d: -v for d, v in self.c.items()})
+
+    def __sub__(self, other: Any) -> "FPoly":
+        return self + (-self._coerce(other))
+
+    def __rsub__(self, other: Any) -> "FPoly":
+        return self._coerce(other) - self
+
+    def __mul__(self, other: Any) -> "FPoly":
+        if not isinstance(other, FPoly):
+            f = float(other)
+            if f == 0:
+                return FPoly(self.m)
+            return FPoly(self.m, {d: v * f for d, v in self.c.items()})
+        out: dict[int, np.ndarray] = {}
+        for da, va in self.c.items():
+            for db, vb in other.c.items():
+                d = da + db
+                if da == 0:
+                    prod = va[0] * vb
+                elif db == 0:
+                    prod = vb[0] * va
+                else:
+                    idx = _product_index(self.m, da, db)
+                    prod = np.bincount(idx, weights=np.multiply.outer(va, vb).ravel(),
+                                       minlength=comb(self.m + d - 1, d))
+                out[d] = out[d] + prod if d in out else prod
+        return FPoly(self.m, out)
+
+    __rmul__ = __mul__
+
+    # inspection
+    def truncate(self, degree: int) -> "FPoly":
+        return FPoly(self.m, {d: v for d, v in self.c.items() if d <= degree})
+
+    def homogeneous(self, d: int) -> np.ndarray:
+        v = self.c.get(d)
+        return v if v is not None else np.zeros(comb(self.m + d - 1, d) if self.m else int(d == 0))
+
+    def max_abs(self) -> float:
+        return max((float(np.max(np.abs(v))) for v in self.c.values() if v.size), default=0.0)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Evaluate at points ``x`` of shape ``(..., m)``."""
+        x = np.asarray(x, dtype=float)
+        out = np.zeros(x.shape[:-1])
+        for d, v in self.c.items():
+            e = monomials(self.m, d)
+            out = out + (np.prod(x[..., None, :] ** e, axis=-1) @ v)
+        return out
+
+    def terms(self, tol: float = 0.0) -> list[tuple[tuple[int, ...], float]]:
+        out = []
+        for d in sorted(self.c):
+            e = monomials(self.m, d)
+            for k in np.nonzero(np.abs(self.c[d]) > tol)[0]:
+                out.append((tuple(int(a) for a in e[k]), float(self.c[d][k])))
+        return out
+
+    def embed(self, joints: Sequence[int], n: int) -> "FPoly":
+        """Re-express in ``n`` variables, local variable ``i`` becoming variable ``joints[i]``."""
+        out = {}
+        joints = np.asarray(joints, dtype=np.int64)
+        for d, v in self.c.items():
+            e_loc = monomials(self.m, d)
+            e = np.zeros((len(e_loc), n), dtype=np.int64)
+            e[:, joints] = e_loc
+            idx = _index_lookup(n, d)(e) if n else np.zeros(len(e), dtype=np.int64)
+            w = np.zeros(comb(n + d - 1, d) if n else 1)
+            np.add.at(w, idx, v)
+            out[d] = w
+        return FPoly(n, out)
+
+
+class FloatPolyRing:
+    """Floating polynomials, computed per loop in the loop's own variables."""
+
+    exact = False
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def constant(self, value: Any, joints: Sequence[int]) -> FPoly:
+        return FPoly.constant(len(joints), float(value))
+
+    def zero(self, joints: Sequence[int]) -> FPoly:
+        return FPoly(len(joints))
+
+    def variables(self, joints: Sequence[int]) -> list:
+        return [FPoly.variable(len(joints), i) for i in range(len(joints))]
+
+    def scale(self, c: Any, factor: Any) -> Any:
+        return c * float(factor)
+
+    def terms(self, c: Any, joints: Sequence[int], tol: float = 0.0) -> list[tuple[tuple[int, ...], float]]:
+        if not isinstance(c, FPoly):
+            return [] if float(c) == 0 else [((0,) * self.n, float(c))]
+        out = []
+        for e, v in c.terms(tol):
+            full = [0] * self.n
+            for i, k in enumerate(e):
+                full[joints[i]] += k
+            out.append((tuple(full), v))
+        return out
