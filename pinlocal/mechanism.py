@@ -53,11 +53,19 @@ class Joint:
 
 @dataclass(frozen=True)
 class Loop:
-    """A fundamental cycle: joint indices in traversal order with signs ``s_j``."""
+    """A fundamental cycle: joint indices in traversal order with signs ``s_j``.
+
+    ``closure`` is an optional constant 4x4 transform ``C_l`` (nested tuples)
+    with ``f_l(q) = prod_j exp(s_j q_j hat(Y_j)) C_l``; robots whose closure
+    frames do not coincide at ``q = 0`` need it.  Screw models leave it
+    ``None`` (``C_l = I``).  It never enters the differentials, which are
+    taken at a closed configuration where ``f_l = I``.
+    """
 
     name: str
     joints: tuple[int, ...]
     signs: tuple[int, ...]
+    closure: tuple | None = None
 
     def __post_init__(self) -> None:
         if len(self.joints) != len(self.signs):
@@ -175,7 +183,9 @@ class Mechanism:
     def loop_transform(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
         """``f_l(q)`` (seed eq. fl) as a 4x4 array."""
         pre = self.loop_prefix_transforms(l, q)
-        return pre[-1] if len(pre) else np.eye(4)
+        f = pre[-1] if len(pre) else np.eye(4)
+        c = self.loops[l].closure
+        return f if c is None else f @ np.asarray(c, dtype=float)
 
     def loop_screws(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
         """Signed instantaneous screws ``s_j S_j(q) = s_j Ad_{G_j(q)} Y_j`` of loop ``l`` (seed eq. Si); shape ``(m, 6)``.
