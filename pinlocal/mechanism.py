@@ -91,6 +91,13 @@ class Mechanism:
         ``None`` means ``q = 0`` (the reference configuration itself).
     description, source : str
         Where the geometry comes from; the file it was read from.
+    actuated : tuple of str
+        Names of the actuated joints (robots: the closure YAML's ``name_mot``);
+        informative only, every joint is a variable of the model.
+    robot : object or None
+        Robots read from URDF/MJCF/Pinocchio: a :class:`pinlocal.io.pinocchio.RobotModel`
+        holding the ``pin.Model``, the closures and the map from the joint
+        variables to Pinocchio's configuration vector.  Not compared.
     """
 
     name: str
@@ -101,6 +108,8 @@ class Mechanism:
     q0: tuple[float, ...] | None = None
     description: str = ""
     source: str = ""
+    actuated: tuple[str, ...] = ()
+    robot: object | None = field(default=None, compare=False, repr=False)
 
     # ------------------------------------------------------------------ basic
     @property
