@@ -1,0 +1,210 @@
+"""URDF kinematic tree + loop-closure YAML (SPEC 4.2).
+
+The URDF is parsed by Pinocchio (``pin.buildModelFromUrdf``): revolute,
+continuous and prismatic joints are lower pairs, fixed joints are merged
+into their parent body (their frames stay available), floating and planar
+joints are refused.  The sidecar YAML follows the convention of the
+Gepetto example-parallel-robots models::
+
+    closed_loop: [['closedloop1_A', 'closedloop1_B'], ...]   # frame pairs
+    type: ['6d', ...]          # 6d: placements coincide; 3d: origins coincide (default 6d)
+    name_mot: ['mot1', ...]    # actuated joints (kept as joints, recorded)
+    joint_name: ['ball', ...]  # optional substitutions ...
+    joint_type: ['SPHERICAL']  # ... SPHERICAL, UJOINT_XY (or any axis pair, CARDAN = XY), FIXED
+
+Frame names are Pinocchio frame names: links, joints, fixed joints.  The
+sidecar is ``closures=FILE`` or, by default, ``<stem>.yaml`` beside the URDF,
+else ``robot.yaml`` in the same folder.  Everything after parsing is
+:func:`pinlocal.io.pinocchio.from_pinocchio` (loops, screws, spherical
+joints as revolute triples, the Pinocchio model kept on ``mechanism.robot``).
+"""
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from ..errors import ModelError
+from ..mechanism import Mechanism
+from .pinocchio import _pin, from_pinocchio
+
+__all__ = ["load_urdf", "read_closure_yaml", "sidecar_path"]
+
+_UJOINT = {"CARDAN": "XY"}
+
+
+def sidecar_path(path: str, closures: str | None = None) -> str:
+    """The closure YAML of URDF ``path``: ``closures`` if given, else ``<stem>.yaml``, else ``robot.yaml`` beside it."""
+    if closures is not None:
+        if not os.path.isfile(closures):
+            raise ModelError(f"{closures}: no such closure file")
+        return closures
+    folder = os.path.dirname(os.path.abspath(path))
+    stem = os.path.splitext(os.path.basename(path))[0]
+    for cand in (os.path.join(folder, stem + ".yaml"), os.path.join(folder, stem + ".yml"),
+                 os.path.join(folder, "robot.yaml")):
+        if os.path.isfile(cand):
+            return cand
+    raise ModelError(f"{path}: no closure YAML found ({stem}.yaml or robot.yaml beside it); use --closures FILE")
+
+
+def _string_list(doc: dict, key: str, where: str, required: bool = False) -> list[str]:
+    if key not in doc or doc[key] is None:
+        if required:
+            raise ModelError(f"{where}: missing field '{key}'")
+        return []
+    v = doc[key]
+    if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+        raise ModelError(f"{where}: field '{key}' must be a list of names")
+    return list(v)
+
+
+def read_closure_yaml(path: str) -> dict[str, Any]:
+    """Parse and validate a closure YAML; returns ``closed_loop`` (pairs), ``type``, ``name_mot``, ``joint_name``, ``joint_type``."""
+    import yaml
+    try:
+        with open(path, "r", encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh)
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        raise ModelError(f"{path}: invalid YAML" + (f" near line {line + 1}" if line is not None else "")) from None
+    if doc is None:
+        doc = {}
+    if not isinstance(doc, dict):
+        raise ModelError(f"{path}: expected a mapping with 'closed_loop', 'type', 'name_mot'")
+    pairs = doc.get("closed_loop")
+    if pairs is None:
+        raise ModelError(f"{path}: missing field 'closed_loop'")
+    if not isinstance(pairs, list) or not all(
+            isinstance(p, (list, tuple)) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in pairs):
+        raise ModelError(f"{path}: field 'closed_loop' must be a list of [frame_A, frame_B] name pairs")
+    types = doc.get("type")
+    if types is None:
+        types = ["6d"] * len(pairs)
+    if not isinstance(types, list) or len(types) != len(pairs):
+        raise ModelError(f"{path}: field 'type' must list one of 6d/3d per closed_loop pair ({len(pairs)})")
+    kinds = []
+    for i, t in enumerate(types):
+        t = str(t).lower()
+        if t not in ("6d", "3d"):
+            raise ModelError(f"{path}: type[{i}] '{types[i]}': expected 6d or 3d")
+        kinds.append(t)
+    names = _string_list(doc, "joint_name", path)
+    jtypes = _string_list(doc, "joint_type", path)
+    if len(names) != len(jtypes):
+        raise ModelError(f"{path}: 'joint_name' and 'joint_type' differ in length")
+    return {"closed_loop": [tuple(p) for p in pairs], "type": kinds, "name_mot": _string_list(doc, "name_mot", path),
+            "joint_name": names, "joint_type": [t.upper() for t in jtypes]}
+
+
+def _joint_model(kind: str, where: str, jname: str):
+    """Pinocchio joint model of a YAML substitution (None for FIXED)."""
+    pin = _pin()
+    if kind == "SPHERICAL":
+        # ZYX Euler joint: three revolutes about local z, y, x, q = the three angles
+        return pin.JointModelSphericalZYX()
+    pair = _UJOINT.get(kind) or (kind[len("UJOINT_"):] if kind.startswith("UJOINT_") else None)
+    if pair is not None and len(pair) == 2 and set(pair) <= set("XYZ") and pair[0] != pair[1]:
+        ax = {c: np.eye(3)[i] for i, c in enumerate("XYZ")}
+        return pin.JointModelUniversal(ax[pair[0]], ax[pair[1]])
+    raise ModelError(f"{where}: joint_type '{kind}' of joint '{jname}': expected SPHERICAL, UJOINT_XY "
+                     "(or another axis pair), CARDAN or FIXED")
+
+
+def _substituted(model, subs: dict[int, Any]):
+    """Copy of ``model`` with the joint models of ``subs`` replaced (same ids, placements, frames)."""
+    pin = _pin()
+    new = pin.Model()
+    new.name = model.name
+    for jid in range(1, model.njoints):
+        jm = subs.get(jid, model.joints[jid])
+        nid = new.addJoint(model.parents[jid], jm, model.jointPlacements[jid], model.names[jid])
+        new.appendBodyToJoint(nid, model.inertias[jid], pin.SE3.Identity())
+    for f in list(model.frames)[1:]:
+        new.addFrame(pin.Frame(f.name, f.parentJoint, f.parentFrame, f.placement, f.type, f.inertia), False)
+    return new
+
+
+def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None) -> Mechanism:
+    """Read a URDF and its closure YAML as a :class:`Mechanism` (SPEC 4.2).
+
+    Parameters
+    ----------
+    path : str
+        The URDF file.
+    closures : str, optional
+        The closure YAML (default: :func:`sidecar_path`).
+
+    Returns
+    -------
+    Mechanism
+        Joints in Pinocchio's (URDF depth-first) order, SPHERICAL/UJOINT
+        substitutions and ``3d`` closures expanded into revolute joints (see
+        :func:`pinlocal.io.pinocchio.from_pinocchio`); ``actuated`` = ``name_mot``;
+        ``robot`` holds the ``pin.Model``.  The model is generally not closed
+        at ``q = 0``: use :func:`pinlocal.assembly.assemble`.
+    """
+    pin = _pin()
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ModelError(f"{path}: no such file")
+    ypath = sidecar_path(path, os.fspath(closures) if closures is not None else None)
+    spec = read_closure_yaml(ypath)
+    try:
+        model0 = pin.buildModelFromUrdf(path)
+    except (RuntimeError, ValueError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ModelError(f"{path}: cannot parse URDF ({msg})") from None
+
+    # substitutions named in the YAML
+    locked, subs = [], {}
+    for jname, kind in zip(spec["joint_name"], spec["joint_type"]):
+        if not model0.existJointName(jname):
+            raise ModelError(f"{ypath}: joint_name '{jname}' is not a joint of {path}")
+        jid = model0.getJointId(jname)
+        if kind == "FIXED":
+            locked.append(jid)
+        else:
+            subs[jname] = _joint_model(kind, ypath, jname)
+    model = model0
+    if locked:
+        model = pin.buildReducedModel(model0, locked, pin.neutral(model0))
+    if subs:
+        model = _substituted(model, {model.getJointId(n): jm for n, jm in subs.items()})
+
+    constraints = []
+    for i, ((a, b), kind) in enumerate(zip(spec["closed_loop"], spec["type"])):
+        ids = []
+        for fname in (a, b):
+            if not model.existFrame(fname):
+                raise ModelError(f"{ypath}: closed_loop[{i}]: frame '{fname}' is not a frame of {path}")
+            ids.append(model.getFrameId(fname))
+        fa, fb = model.frames[ids[0]], model.frames[ids[1]]
+        if fa.parentJoint == fb.parentJoint:
+            raise ModelError(f"{ypath}: closed_loop[{i}]: frames '{a}' and '{b}' are on the same body "
+                             "(no joint between them)")
+        ctype = pin.ContactType.CONTACT_3D if kind == "3d" else pin.ContactType.CONTACT_6D
+        cm = pin.RigidConstraintModel(ctype, model, fa.parentJoint, fa.placement, fb.parentJoint, fb.placement,
+                                      pin.ReferenceFrame.LOCAL)
+        cm.name = f"{a}-{b}"
+        constraints.append(cm)
+    for mot in spec["name_mot"]:
+        if not model.existJointName(mot):
+            raise ModelError(f"{ypath}: name_mot '{mot}' is not a joint of {path}")
+
+    folder = os.path.dirname(os.path.abspath(path))
+
+    def geometry(gtype):
+        geom = pin.buildGeomFromUrdf(model0, path, gtype, package_dirs=[folder])
+        if locked:
+            _, geom = pin.buildReducedModel(model0, geom, locked, pin.neutral(model0))
+        return geom
+
+    desc = (f"URDF {os.path.basename(path)} with closures {os.path.basename(ypath)}: "
+            f"{len(constraints)} closure(s) ({', '.join(spec['type']) or 'none'}), "
+            f"actuated: {', '.join(spec['name_mot']) or 'none'}")
+    return from_pinocchio(model, constraints, name=model0.name or os.path.basename(path), actuated=spec["name_mot"],
+                          source=path, description=desc, closure_names=spec["closed_loop"], geometry=geometry)
