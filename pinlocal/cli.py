@@ -61,7 +61,11 @@ def load_model(args: argparse.Namespace):
     mech = io.load(args.model, **options)
     values = _parse_set(getattr(args, "set", None))
     if values:
-        parsed = {k: parse_number(v, {}, f"--set {k}") for k, v in values.items()}
+        parsed = {}
+        for k, v in values.items():
+            if any(c.isalpha() or c == "_" for c in v.replace("e", "").replace("E", "")):
+                raise ModelError(f"{args.model}: --set {k}={v}: the value must be a number")
+            parsed[k] = parse_number(v, {}, f"{args.model}: --set {k}")
         mech = mech.substituted(parsed)
     q = _parse_q(getattr(args, "at", None))
     if q is not None and len(q) != mech.n:

@@ -27,6 +27,8 @@ def _convert(node: ast.AST, symbols: Mapping[str, sp.Symbol], where: str) -> sp.
     if isinstance(node, ast.Constant) and type(node.value) in (int, float):
         if isinstance(node.value, int):
             return sp.Integer(node.value)
+        if node.value != node.value or node.value in (float("inf"), float("-inf")):
+            raise ModelError(f"{where}: not a finite number")
         return sp.Float(node.value)
     if isinstance(node, ast.Name):
         if node.id not in symbols:

@@ -24,6 +24,8 @@ from ..screws import helical_screw, prismatic_screw, revolute_screw
 __all__ = ["load_toml", "mechanism_from_dict"]
 
 _JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies"}
+_LOOP_KEYS = {"name", "joints"}
+_TOP_KEYS = {"name", "description", "parameters", "joint", "loop"}
 
 
 def load_toml(path: str | os.PathLike) -> Mechanism:
@@ -42,6 +44,8 @@ def load_toml(path: str | os.PathLike) -> Mechanism:
         raise ModelError(f"{path}: no such file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path}: malformed TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: malformed TOML (not UTF-8 text)") from None
     except OSError as exc:
         raise ModelError(f"{path}: cannot read ({exc.strerror})") from None
     return mechanism_from_dict(data, source=path)
@@ -68,6 +72,10 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     """Build a :class:`Mechanism` from the parsed TOML document (see SPEC 4.1)."""
     if not isinstance(data, dict):
         raise ModelError(f"{source}: not a TOML table")
+    extra = set(data) - _TOP_KEYS
+    if extra:
+        raise ModelError(f"{source}: unknown top-level field '{sorted(extra)[0]}' "
+                         f"(expected {', '.join(sorted(_TOP_KEYS))})")
     name = data.get("name", os.path.splitext(os.path.basename(source))[0])
     if not isinstance(name, str):
         raise ModelError(f"{source}: name: expected a string")
@@ -83,6 +91,8 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         if pname in [f"x{i}" for i in range(1, 1000)]:
             raise ModelError(f"{source}: parameters.{pname}: name clashes with a joint variable")
         symbols[pname] = sp.Symbol(pname)
+        if isinstance(pval, str) and any(c.isalpha() or c == "_" for c in pval.replace("e", "").replace("E", "")):
+            raise ModelError(f"{source}: parameters.{pname}: the default value must be a number, got '{pval}'")
         values[pname] = parse_number(pval, {}, f"{source}: parameters.{pname}")
 
     joints_raw = data.get("joint")
@@ -164,6 +174,9 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
                 raise ModelError(f"{where}: expected a table")
             lname = str(lr.get("name", f"L{k + 1}"))
             where = f"{source}: loop '{lname}'"
+            extra = set(lr) - _LOOP_KEYS
+            if extra:
+                raise ModelError(f"{where}: unknown field '{sorted(extra)[0]}'")
             seq = lr.get("joints")
             if not isinstance(seq, list) or len(seq) < 2:
                 raise ModelError(f"{where}.joints: expected a list of at least two joint names")
