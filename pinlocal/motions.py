@@ -561,7 +561,7 @@ def _analysis(mechanism: Mechanism, q, order, tol):
 
 
 def candidate_motions(mechanism: Mechanism, q: Sequence[float] | None = None, *, order: int | None = None,
-                      tol: float | None = None, steps: int = 24, step_size: float = 0.02,
+                      tol: float | None = None, steps: int = 30, step_size: float = 0.025,
                       radius: float | None = None, use_analysis: bool = True) -> MotionSet:
     """Animatable candidate motions leaving ``q`` along the true c-space.
 
