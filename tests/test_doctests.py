@@ -1,0 +1,17 @@
+"""The docstring examples of the foundation modules run and print what they say."""
+from __future__ import annotations
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = ["pinlocal.screws", "pinlocal.expansion", "pinlocal.expr", "pinlocal.mechanism", "pinlocal.reference"]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    module = importlib.import_module(name)
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0
+    assert result.attempted > 0
