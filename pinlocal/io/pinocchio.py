@@ -312,7 +312,7 @@ def _body_names(model) -> list[str]:
 def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | None = None,
                    actuated: Sequence[str] = (), source: str = "", description: str = "",
                    closure_names: Sequence[tuple[str, str]] | None = None,
-                   geometry: Callable[[Any], Any] | None = None) -> Mechanism:
+                   geometry: Callable[[Any], Any] | None = None, exact: bool | None = None) -> Mechanism:
     """Mechanism of a ``pin.Model`` with loop-closure constraints (SPEC 4.3).
 
     Parameters
@@ -331,6 +331,11 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
         Frame names of each closure, for loop names and messages.
     geometry : callable, optional
         ``geometry(geometry_type) -> pin.GeometryModel`` for :meth:`RobotModel.visual_model`.
+    exact : bool, optional
+        Store the screws as exact rationals.  Default: exactly when every
+        entry is a short binary fraction (``k / 2**m``, ``m <= 12``, as for
+        a model written with integer or half-integer coordinates and axis-aligned
+        frames), so that such models are analysed exactly like TOML models.
 
     Returns
     -------
@@ -456,10 +461,18 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
                           tuple(tuple(float(x) for x in row) for row in C)))
 
     scale = max([1.0] + [float(np.max(np.abs(y))) for y in raw])
+    snapped = [np.where(np.abs(y) < _SNAP * scale, 0.0, y) for y in raw]
+    if exact is None:
+        exact = all(_dyadic(float(v)) is not None for y in snapped for v in y)
     screws = []
-    for y in raw:
-        y = np.where(np.abs(y) < _SNAP * scale, 0.0, y)
-        screws.append(tuple(sp.Float(float(v), 17) if v != 0 else sp.Integer(0) for v in y))
+    for y in snapped:
+        if exact:
+            vals = [_dyadic(float(v)) for v in y]
+            if any(v is None for v in vals):
+                raise ModelError(f"{where}: exact=True but a screw entry is not a short binary fraction")
+            screws.append(tuple(vals))
+        else:
+            screws.append(tuple(sp.Float(float(v), 17) if v != 0 else sp.Integer(0) for v in y))
     joints = [Joint(j.name, j.type, s, j.bodies) for j, s in zip(joints, screws)]
     names = [j.name for j in joints]
     dup = next((x for x in names if names.count(x) > 1), None)
@@ -471,6 +484,16 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
     robot = RobotModel(model, tuple(closures), tuple(jmap), tuple(tree_paths), tuple(groups), source, geometry)
     return Mechanism(name=name or model.name or "robot", joints=tuple(joints), loops=tuple(loops),
                      description=description, source=source, actuated=tuple(actuated), robot=robot)
+
+
+def _dyadic(v: float) -> sp.Rational | None:
+    """``v`` as an exact rational when it is ``k / 2**m`` with ``m <= 12`` and ``|k| < 2**40``; else None."""
+    if not math.isfinite(v):
+        return None
+    x = v * 4096.0
+    if x != math.floor(x) or abs(x) >= 2.0 ** 52:
+        return None
+    return sp.Rational(int(x), 4096)
 
 
 def _revolute_triples(model, per_pin: list[list[int]], raw: list[np.ndarray], jmap: list[JointMap]) -> list[tuple[int, ...]]:

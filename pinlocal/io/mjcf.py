@@ -1,0 +1,85 @@
+"""MJCF models through Pinocchio's MJCF parser (SPEC 4.3).
+
+``pin.buildModelAndLegacyConstraintsFromMJCF`` reads the kinematic tree and
+the ``<equality>`` section: ``<connect>`` is a ``3d`` closure (a point of
+body1 on a point of body2 or the world), ``<weld>`` a ``6d`` closure.
+Hinge, slide and ball joints are lower pairs (a ball joint becomes three
+revolute joints); free joints are refused.  The rest is
+:func:`pinlocal.io.pinocchio.from_pinocchio`.
+
+Pinocchio 4.1's parser reads only the first ``<body>`` of ``<worldbody>``;
+models with several top-level bodies are refused with that advice (wrap them
+in one body without a joint, at the origin).
+"""
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+
+from ..errors import ModelError
+from ..mechanism import Mechanism
+from .pinocchio import _pin, from_pinocchio
+
+__all__ = ["load_mjcf"]
+
+
+def _precheck(path: str) -> list[str]:
+    """Refuse what Pinocchio would misread; return the names of the equality constraints in file order."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ModelError(f"{path}: invalid XML ({exc})") from None
+    if root.tag != "mujoco":
+        raise ModelError(f"{path}: not an MJCF file (root element <{root.tag}>, expected <mujoco>)")
+    for wb in root.findall("worldbody"):
+        bodies = wb.findall("body")
+        if len(bodies) > 1:
+            names = ", ".join(b.get("name", "?") for b in bodies)
+            raise ModelError(f"{path}: <worldbody> has {len(bodies)} top-level bodies ({names}); Pinocchio's MJCF "
+                             "parser reads only the first: wrap them in one body without a joint at the origin")
+    for free in root.iter("freejoint"):
+        raise ModelError(f"{path}: <freejoint> '{free.get('name', '')}' is floating (not a lower pair)")
+    for j in root.iter("joint"):
+        if j.get("type") == "free":
+            raise ModelError(f"{path}: joint '{j.get('name', '')}' has unsupported type floating (type=\"free\")")
+    names = []
+    for eq in root.findall("equality"):
+        for i, c in enumerate(eq):
+            if c.tag in ("connect", "weld"):
+                names.append(c.get("name") or f"{c.tag}{len(names) + 1}")
+    return names
+
+
+def load_mjcf(path: str | os.PathLike) -> Mechanism:
+    """Read an MJCF file as a :class:`Mechanism` (``connect`` = 3d, ``weld`` = 6d closures).
+
+    Returns
+    -------
+    Mechanism
+        As :func:`pinlocal.io.pinocchio.from_pinocchio`; the reference
+        ``q = 0`` is the MJCF's zero configuration (closed when the equality
+        constraints hold there, as Pinocchio places them so).
+    """
+    pin = _pin()
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ModelError(f"{path}: no such file")
+    names = _precheck(path)
+    try:
+        out = pin.buildModelAndLegacyConstraintsFromMJCF(path)
+    except (RuntimeError, ValueError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ModelError(f"{path}: cannot parse MJCF ({msg})") from None
+    model, constraints = out[0], list(out[1])
+    for i, cm in enumerate(constraints):
+        if not cm.name:
+            kind = "connect" if cm.type == pin.ContactType.CONTACT_3D else "weld"
+            # Pinocchio keeps the file order but not the names
+            cm.name = names[i] if len(names) == len(constraints) else f"{kind}{i + 1}"
+
+    def geometry(gtype):
+        return pin.buildGeomFromMJCF(model, path, gtype)
+
+    desc = f"MJCF {os.path.basename(path)}: {len(constraints)} equality closure(s)"
+    return from_pinocchio(model, constraints, name=model.name or os.path.basename(path), source=path,
+                          description=desc, geometry=geometry)
