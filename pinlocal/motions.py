@@ -468,7 +468,7 @@ def half_branch_starts(system, radius: float, *, samples: int = 48, tol: float =
     Returns
     -------
     ndarray of shape (h, n)
-        Distinct points (closer than ``1e-6 radius`` counts as one), sorted by
+        Distinct points (closer than ``1e-4 radius`` counts as one), sorted by
         their first non-zero coordinate pattern for a deterministic order.
         With more than ``max_points`` distinct points (a higher-dimensional
         germ) it stops early and returns what it has.
@@ -482,7 +482,7 @@ def half_branch_starts(system, radius: float, *, samples: int = 48, tol: float =
         x, _, ok = correct(system, radius * (N @ u), sphere=radius, tol=tol)
         if not ok:
             continue
-        if all(np.linalg.norm(x - y) > 1e-6 * radius for y in found):
+        if all(np.linalg.norm(x - y) > 1e-4 * radius for y in found):
             found.append(x)
             if max_points is not None and len(found) > max_points:
                 break
@@ -560,6 +560,25 @@ def _analysis(mechanism: Mechanism, q, order, tol):
         return None, f"local analysis unsupported here ({exc}): numerical half-branches"
 
 
+def _tangent_estimates(system, pts: np.ndarray, fine: float = 1e-4) -> np.ndarray:
+    """Unit tangent rays of numerical half-branches: the secant at a much smaller radius.
+
+    The secant at radius ``rho`` deviates from the tangent ray by ``O(rho)`` on a
+    smooth branch and by ``O(rho^(1/2))`` at an ordinary cusp, so the points on
+    the sphere of radius ``fine`` (corrected to 1e-14) are matched to ``pts``
+    by direction.  If their number differs, the secants of ``pts`` are returned.
+    """
+    units = pts / np.linalg.norm(pts, axis=1, keepdims=True)
+    small = half_branch_starts(system, fine, tol=1e-14, max_points=len(pts))
+    if len(small) != len(pts):
+        return units
+    su = small / np.linalg.norm(small, axis=1, keepdims=True)
+    match = np.argmax(units @ su.T, axis=1)
+    if len(set(match.tolist())) != len(pts):
+        return units
+    return su[match]
+
+
 def candidate_motions(mechanism: Mechanism, q: Sequence[float] | None = None, *, order: int | None = None,
                       tol: float | None = None, steps: int = 30, step_size: float = 0.025,
                       radius: float | None = None, use_analysis: bool = True) -> MotionSet:
@@ -599,10 +618,10 @@ def candidate_motions(mechanism: Mechanism, q: Sequence[float] | None = None, *,
         rho = radius if radius is not None else step_size
         pts = half_branch_starts(system, rho, max_points=16)
         if 0 < len(pts) <= 16:
-            units = pts / np.linalg.norm(pts, axis=1, keepdims=True)
+            units = _tangent_estimates(system, pts)
             for i, p in enumerate(pts):
                 # smooth through q0 if some other half-branch leaves in the opposite direction
-                smooth = bool(np.any(units @ units[i] < -0.99))
+                smooth = bool(np.any(units @ units[i] < -0.999))
                 starts.append((f"branch {i + 1}", units[i], smooth, "numerical",
                                (lambda s, p=p: p * (s / rho))))
         else:

@@ -1,0 +1,215 @@
+"""2D projections of V and V^nu near q0 (the seed's figures of the double-Watt), by curve tracing.
+
+No elimination: every curve is traced numerically from ``x = 0`` along one
+real half-branch and then projected onto the plane of two joint variables.
+
+* V (solid, one colour per half-branch): the TRUE constraints ``f_l = I``
+  (:class:`pinlocal.motions.LoopClosure`), predictor from the branch
+  parametrisation of the local analysis when available, else from the
+  half-branch points found on a small sphere around q0.
+* V^nu (dashed): the truncated Taylor system ``T_1 + ... + T_nu = 0`` of the
+  engine (:class:`pinlocal.motions.TruncatedSystem`, seed eq. Vk), half-branches
+  found on a small sphere, traced with the same corrector.
+* dotted: the tangent rays of the half-branches of V.
+
+The seed's fig. (double-Watt) shows the x1-x5 projection, where q0 is a cusp
+(both half-branches leave along one ray), and the x1-x2 projection (the
+seed's dashed part there comes from the elimination and is not connected to
+q0; tracing from q0 does not produce it).
+"""
+from __future__ import annotations
+
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import ModelError
+from ..mechanism import Mechanism
+from ..motions import (LoopClosure, TruncatedSystem, candidate_motions, half_branch_starts, trace)
+
+__all__ = ["Curve", "Section", "section_curves", "draw_section", "parse_vars", "plot_command"]
+
+_COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#bcbd22"]
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One traced half-branch, in displacements ``x = q - q0`` (row 0 is 0).
+
+    ``kind`` is ``"V"`` or ``"V^nu"``; ``residuals`` are ``max |F|`` of the traced system.
+    """
+
+    kind: str
+    label: str
+    x: np.ndarray
+    residuals: np.ndarray
+    complete: bool
+    tangent: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Section:
+    """Curves of V and V^nu near q0 and the plane they are projected on."""
+
+    mechanism_name: str
+    variables: tuple[int, int]
+    labels: tuple[str, str]
+    order: int
+    window: float
+    curves: list[Curve] = field(default_factory=list)
+    note: str = ""
+
+    def of_kind(self, kind: str) -> list[Curve]:
+        return [c for c in self.curves if c.kind == kind]
+
+
+def parse_vars(text: str, mech: Mechanism) -> tuple[int, int]:
+    """``"x1,x5"`` (or two joint names) -> 0-based joint indices."""
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    if len(parts) != 2:
+        raise ModelError(f"--vars {text}: expected two variables, e.g. x1,x5")
+    out = []
+    for p in parts:
+        m = re.fullmatch(r"[xX](\d+)", p)
+        if m and 1 <= int(m.group(1)) <= mech.n:
+            out.append(int(m.group(1)) - 1)
+        elif p in mech.joint_names:
+            out.append(mech.joint_names.index(p))
+        else:
+            raise ModelError(f"--vars {text}: '{p}' is neither x1..x{mech.n} nor a joint name "
+                             f"({', '.join(mech.joint_names)})")
+    if out[0] == out[1]:
+        raise ModelError(f"--vars {text}: the two variables must differ")
+    return out[0], out[1]
+
+
+def _default_order(mech: Mechanism, q) -> tuple[int, str]:
+    try:
+        from ..analysis import analyze
+    except ImportError:
+        return 2, ""
+    try:
+        a = analyze(mech, q=q)
+    except Exception:   # noqa: BLE001 - the plot does not depend on the analysis succeeding
+        return 2, ""
+    return int(getattr(a, "approximation_order", 2) or 2), ""
+
+
+def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[float] | None = None, *,
+                   order: int | None = None, window: float = 0.6, step_size: float | None = None,
+                   max_steps: int = 400, tol: float | None = None) -> Section:
+    """Trace the half-branches of V and of V^order from q0 until they leave the plotted window.
+
+    Parameters
+    ----------
+    variables : (int, int)
+        0-based joint indices of the projection plane.
+    window : float
+        Half-width of the square window in the two variables; tracing stops when a
+        curve leaves it (or after ``max_steps`` points, or at ``|x| > 6 window``).
+    step_size : float, optional
+        Continuation step (default ``window / 60``).
+
+    Returns
+    -------
+    Section
+    """
+    m = mech.substituted() if mech.parameters else mech
+    a, b = variables
+    h = step_size if step_size is not None else window / 60
+    if order is None:
+        order, _ = _default_order(m, q)
+
+    def inside(x: np.ndarray) -> bool:
+        return max(abs(x[a]), abs(x[b])) <= window and float(np.linalg.norm(x)) <= 6 * window
+
+    curves: list[Curve] = []
+    ms = candidate_motions(m, q, order=order, tol=tol, steps=0, step_size=h)
+    true = LoopClosure.at(m, q)
+    note = ms.note
+    for mo in ms.motions:
+        # the motion's own first point (on V, from its predictor) starts the long trace
+        pred = _predictor_from(mo, true, h)
+        tr = trace(true, pred, steps=max_steps, step_size=h, inside=inside)
+        curves.append(Curve("V", mo.label, tr.x, tr.residuals, tr.complete, mo.tangent))
+    trunc = TruncatedSystem.from_mechanism(m, order, q)
+    for k, p in enumerate(half_branch_starts(trunc, h, max_points=16)):
+        tr = trace(trunc, (lambda s, p=p: p * (s / h)), steps=max_steps, step_size=h, inside=inside)
+        curves.append(Curve("V^nu", f"V^{order} half-branch {k + 1}", tr.x, tr.residuals, tr.complete,
+                            p / np.linalg.norm(p)))
+    labels = (f"x{a + 1}", f"x{b + 1}")
+    return Section(m.name, (a, b), labels, order, window, curves, note)
+
+
+def _predictor_from(motion, system, h):
+    """A predictor ``s -> x`` reproducing a motion's start: its first traced point when it has one."""
+    if len(motion.q) > 1:
+        p = motion.q[1] - motion.q[0]
+        r = float(np.linalg.norm(p))
+        return lambda s: p * (s / r)
+    return motion.tangent
+
+
+def draw_section(section: Section, mech: Mechanism, out: str, title: str | None = None) -> str:
+    """Draw a :class:`Section` with matplotlib (Agg) to ``out`` (.png or .svg); returns ``out``."""
+    ext = os.path.splitext(out)[1].lower()
+    if ext not in (".png", ".svg"):
+        raise ModelError(f"--out {out}: expected a .png or .svg file name")
+    import matplotlib
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    a, b = section.variables
+    names = mech.joint_names
+    fig, ax = plt.subplots(figsize=(5.6, 5.0), dpi=120)
+    R = section.window
+    for k, c in enumerate(section.of_kind("V")):
+        col = _COLORS[k % len(_COLORS)]
+        ax.plot(c.x[:, a], c.x[:, b], "-", color=col, lw=2.0, label=f"V: {c.label}")
+        if c.tangent is not None:
+            t = c.tangent[[a, b]]
+            if np.linalg.norm(t) > 1e-9:
+                t = t / np.max(np.abs(t)) * R
+                ax.plot([0, t[0]], [0, t[1]], ":", color=col, lw=1.0)
+    for k, c in enumerate(section.of_kind("V^nu")):
+        ax.plot(c.x[:, a], c.x[:, b], "--", color="k", lw=1.0,
+                label=f"$V^{{{section.order}}}$ (truncated series)" if k == 0 else None)
+    ax.plot([0], [0], "o", color="k", ms=4)
+    ax.set_xlim(-R, R)
+    ax.set_ylim(-R, R)
+    ax.set_xlabel(f"$x_{{{a + 1}}}$ (joint {names[a]})")
+    ax.set_ylabel(f"$x_{{{b + 1}}}$ (joint {names[b]})")
+    ax.set_aspect("equal", adjustable="box")
+    ax.grid(True, lw=0.3)
+    ax.set_title(title or f"{section.mechanism_name}\nprojection near $q_0$ (dotted: tangent rays)", fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    try:
+        fig.savefig(out)
+    except OSError as exc:
+        raise ModelError(f"--out {out}: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
+    return out
+
+
+def plot_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
+    """``pinlocal plot MODEL --vars x1,x5 [--order N] [--window R] --out FIG.png|svg``."""
+    variables = parse_vars(args.vars, mech)
+    window = getattr(args, "window", None) or 0.6
+    if not window > 0:
+        raise ModelError(f"--window {window}: must be positive")
+    if os.path.splitext(args.out)[1].lower() not in (".png", ".svg"):
+        raise ModelError(f"--out {args.out}: expected a .png or .svg file name")
+    sec = section_curves(mech, variables, q, order=getattr(args, "order", None), window=window,
+                         tol=getattr(args, "tol", None))
+    for c in sec.curves:
+        print(f"{c.kind} {c.label}: {len(c.x) - 1} points, residual <= {float(np.max(c.residuals)):.1e}",
+              file=sys.stderr)
+    draw_section(sec, mech, args.out)
+    print(args.out)
+    return 0
