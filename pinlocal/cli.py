@@ -205,6 +205,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vars", required=True, metavar="x1,x5", help="two joint variables")
     p.add_argument("--order", type=int, default=None)
     p.add_argument("--out", required=True, metavar="FIG.png|svg")
+    p.add_argument("--window", type=float, default=None, metavar="R",
+                   help="half-width of the plotted window in both variables (default 0.6)")
     p.add_argument("--at", metavar="Q")
     p.add_argument("--assemble", action="store_true")
     p.set_defaults(func=cmd_plot)
