@@ -24,7 +24,7 @@ import pinlocal
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# model: (joints n, loops gamma, exact rank, joint types present)
+# model: (joints n, loops gamma, exact rank of J at q0)
 EXPECTED = {
     "four_bar": (4, 1, 2),
     "double_watt": (10, 3, 8),
