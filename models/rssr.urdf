@@ -7,18 +7,18 @@
      idle spin of the coupler about PQ, so 2 degrees of freedom (8 joints, rank 6). -->
 <robot name="rssr">
   <link name="ground"/>
-  <link name="crank"/>
+  <link name="crank_link"/>
   <link name="coupler"/>
-  <link name="rocker"/>
+  <link name="rocker_link"/>
   <link name="coupler_Q"/>
   <link name="rocker_Q"/>
   <joint name="crank" type="revolute">
-    <parent link="ground"/><child link="crank"/>
+    <parent link="ground"/><child link="crank_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
     <limit lower="-3.14" upper="3.14" effort="1" velocity="1"/>
   </joint>
   <joint name="ball" type="revolute">
-    <parent link="crank"/><child link="coupler"/>
+    <parent link="crank_link"/><child link="coupler"/>
     <origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
     <limit lower="-3.14" upper="3.14" effort="1" velocity="1"/>
   </joint>
@@ -27,12 +27,12 @@
     <origin xyz="0 2 1" rpy="0 0 0"/>
   </joint>
   <joint name="rocker" type="revolute">
-    <parent link="ground"/><child link="rocker"/>
+    <parent link="ground"/><child link="rocker_link"/>
     <origin xyz="1 3 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
     <limit lower="-3.14" upper="3.14" effort="1" velocity="1"/>
   </joint>
   <joint name="rocker_Q_frame" type="fixed">
-    <parent link="rocker"/><child link="rocker_Q"/>
+    <parent link="rocker_link"/><child link="rocker_Q"/>
     <origin xyz="0 -1 1" rpy="0 0 0"/>
   </joint>
 </robot>

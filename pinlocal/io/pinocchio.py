@@ -367,7 +367,7 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
     groups: list[tuple[int, ...]] = []
     for jid in range(1, model.njoints):
         kind, count = _classify(model, jid, where)
-        J = np.array(pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD))
+        J = np.array(pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD)).reshape(6, -1)
         iv = model.joints[jid].idx_v
         parent_body = bodies[model.parents[jid]]
         jname = model.names[jid]
@@ -783,7 +783,7 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
             for i, jm in enumerate(robot.joint_map):
                 if jm.kind == "closure":
                     continue
-                J = np.array(pin.getJointJacobian(model, data, jm.pin_joint, pin.ReferenceFrame.WORLD))
+                J = np.array(pin.getJointJacobian(model, data, jm.pin_joint, pin.ReferenceFrame.WORLD)).reshape(6, -1)
                 pincol[i] = _swap(J[:, model.joints[jm.pin_joint].idx_v + jm.index])
             # joints whose variables are not Pinocchio's (quaternion joints,
             # re-based triples): the same screw space in another basis
@@ -832,7 +832,7 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
             for l, loop in enumerate(m.loops):
                 LS = m.loop_screws(l, qq)
                 for k, jid in enumerate(chains.chains[l]):
-                    J = np.array(pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD))
+                    J = np.array(pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD)).reshape(6, -1)
                     pcol = _swap(J[:, model.joints[jid].idx_v])
                     note(0, float(np.max(np.abs(LS[k] - pcol))),
                          f"sample {s}, loop '{loop.name}', position {k + 1}")

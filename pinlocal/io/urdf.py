@@ -171,7 +171,11 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
             subs[jname] = _joint_model(kind, ypath, jname)
     model = model0
     if locked:
-        model = pin.buildReducedModel(model0, locked, pin.neutral(model0))
+        try:
+            model = pin.buildReducedModel(model0, locked, pin.neutral(model0))
+        except (RuntimeError, ValueError) as exc:
+            raise ModelError(f"{ypath}: cannot fix joints {[model0.names[j] for j in locked]} "
+                             f"(Pinocchio: {str(exc).splitlines()[0]})") from None
     if subs:
         model = _substituted(model, {model.getJointId(n): jm for n, jm in subs.items()})
 
