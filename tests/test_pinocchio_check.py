@@ -157,3 +157,35 @@ def test_check_json(capsys):
     assert main(["check", path, "--json", "--samples", "2"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["ok"] is True and doc["samples"] == 3 and doc["max_deviation"] < 1e-12
+
+
+def test_helical_screw_model_against_pinocchio(tmp_path):
+    """A TOML chain with helical joints (pitch h: translation h per radian, SPEC 2) built as
+    Pinocchio HZ joints: loop screws and f_l agree, so the two pitch conventions coincide."""
+    import pinlocal
+    p = tmp_path / "hel.toml"
+    p.write_text(
+        'name = "helical chain"\n'
+        '[[joint]]\nname = "1"\ntype = "helical"\naxis = [0, 0, 1]\npoint = [0, 0, 0]\npitch = "1/4"\n'
+        '[[joint]]\nname = "2"\ntype = "revolute"\naxis = [1, 0, 0]\npoint = [0, 1, 0]\n'
+        '[[joint]]\nname = "3"\ntype = "helical"\naxis = [0, 1, 0]\npoint = [1, 0, 2]\npitch = -2\n'
+        '[[joint]]\nname = "4"\ntype = "prismatic"\naxis = [0, 0, 1]\n'
+        '[[loop]]\nname = "L"\njoints = ["1", "2", "-3", "4"]\n')
+    m = pinlocal.load(str(p))
+    chains = build_pinocchio_model(m)
+    shorts = [chains.model.joints[j].shortname() for j in chains.chains[0]]
+    assert shorts == ["JointModelHZ", "JointModelRZ", "JointModelHZ", "JointModelPZ"]
+    res = check(m, samples=6)
+    assert res.ok, res.text()
+    # and Pinocchio's own placement of a helical joint: translation pitch * angle along the axis
+    data = chains.model.createData()
+    q = np.array([0.7, 0.0, 0.0, 0.0])
+    pin.forwardKinematics(chains.model, data, q)
+    assert np.allclose(data.oMi[chains.chains[0][0]].translation, [0, 0, 0.25 * 0.7])
+
+
+def test_docstring_examples():
+    import doctest
+    import pinlocal.io.pinocchio as mod
+    result = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0 and result.attempted > 0

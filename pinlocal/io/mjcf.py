@@ -50,7 +50,7 @@ def _precheck(path: str) -> list[str]:
     return names
 
 
-def load_mjcf(path: str | os.PathLike) -> Mechanism:
+def load_mjcf(path: str | os.PathLike, closures: str | None = None) -> Mechanism:
     """Read an MJCF file as a :class:`Mechanism` (``connect`` = 3d, ``weld`` = 6d closures).
 
     Returns
@@ -62,6 +62,8 @@ def load_mjcf(path: str | os.PathLike) -> Mechanism:
     """
     pin = _pin()
     path = os.fspath(path)
+    if closures is not None:
+        raise ModelError(f"{path}: --closures applies to URDF models; MJCF closures are its <equality> section")
     if not os.path.isfile(path):
         raise ModelError(f"{path}: no such file")
     names = _precheck(path)

@@ -615,6 +615,10 @@ class ChainModel:
         q = np.asarray(q, dtype=float)
         return np.array([q[j] for js in self.joints for j in js], dtype=float)
 
+    def visual_model(self):
+        """Screw models have no meshes: ``None`` (same interface as :meth:`RobotModel.visual_model`)."""
+        return None
+
 
 def _frame_of_screw(y: np.ndarray, where: str, name: str):
     """``(joint model, world placement)`` of a Pinocchio joint with world screw ``y`` at its reference."""
