@@ -160,3 +160,36 @@ def test_visual_model_has_the_meshes_when_available():
     m = pinlocal.load(os.path.join(MODELS, "four_bar.urdf"))
     vis = m.robot.visual_model()
     assert vis is not None and vis.ngeoms == 0      # the test model has no geometry
+
+
+SLIDER_CRANK = """<robot name="slider_crank">
+  <link name="ground"/><link name="crank"/><link name="rod"/><link name="block"/><link name="slider"/>
+  <link name="end"/>
+  <joint name="r1" type="revolute"><parent link="ground"/><child link="crank"/><origin xyz="0 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="r2" type="revolute"><parent link="crank"/><child link="rod"/><origin xyz="1 1 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="r3" type="revolute"><parent link="rod"/><child link="block"/><origin xyz="2 -1 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="p" type="prismatic"><parent link="ground"/><child link="slider"/><origin xyz="3 0 0" rpy="0 0 1.5707963267948966"/>
+    <axis xyz="0 -1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="e" type="fixed"><parent link="slider"/><child link="end"/><origin xyz="0 0 0" rpy="0 0 -1.5707963267948966"/></joint>
+</robot>
+"""
+
+
+def test_prismatic_urdf_joint(tmp_path):
+    """Slider-crank: crank (0,0)-(1,1), rod to (3,0), slider along x (an rpy-rotated frame with axis
+    -y: world direction +x).  Planar loop R R R P: rank 3, one DOF; screws by hand."""
+    (tmp_path / "robot.urdf").write_text(SLIDER_CRANK)
+    (tmp_path / "robot.yaml").write_text("closed_loop: [['block', 'end']]\ntype: ['6d']\nname_mot: ['r1']\n")
+    m = pinlocal.load(str(tmp_path / "robot.urdf"))
+    order = [m.joint_index(n) for n in ("r1", "r2", "r3", "p")]
+    assert [m.joints[i].type for i in order] == ["revolute"] * 3 + ["prismatic"]
+    Y = m.screw_array()[order]
+    expect = [[0, 0, 1, 0, 0, 0], [0, 0, 1, 1, -1, 0], [0, 0, 1, 0, -3, 0], [0, 0, 0, 1, 0, 0]]
+    assert np.allclose(Y, expect, atol=1e-12)
+    assert m.exact              # cos(pi/2) = 6e-17 is rounding noise (snapped to 0): exact screws
+    assert m.closure_residual() < 1e-12
+    assert _rank(m) == 3
+    assert check(m, samples=4).ok
