@@ -151,6 +151,9 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
         "independent rows, so 8 joints, rank 6 and the same differential DOF 2.",
         "- Joint counts otherwise agree: the corpus URDFs already write their ball joints as revolute "
         "triples (`*_rev0/1/2`), which pinlocal keeps (and recognises as spherical triples).",
+        "- The assembled configurations need not be the README's (the closed configurations of these robots "
+        "form sets of positive dimension and the two solvers take different paths from q = 0); the first-order "
+        "figures agree because both land on generic (maximal-rank) points of the same component.",
         "",
         "Spherical triples: at the configurations reached from q = 0 several of the URDF's revolute triples "
         "are close to their Euler-angle (gimbal) singularity (smallest singular value of the three unit "
