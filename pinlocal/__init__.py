@@ -19,10 +19,12 @@ from .errors import ModelError, NotClosedError, PinlocalError, UnsupportedError
 from .expansion import Expansion, evaluate, expand
 from .io import load
 from .mechanism import Joint, Loop, Mechanism
+from .assembly import assemble
+from .io.pinocchio import from_pinocchio
 
 __version__ = "0.1.0"
 
-__all__ = ["load", "expand", "evaluate", "Expansion", "Mechanism", "Joint", "Loop",
+__all__ = ["load", "expand", "evaluate", "Expansion", "Mechanism", "Joint", "Loop", "assemble", "from_pinocchio",
            "model_path", "PinlocalError", "ModelError", "NotClosedError", "UnsupportedError"]
 
 _MODELS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "models")
