@@ -116,3 +116,22 @@ def test_ball_and_slide_joints(tmp_path):
     # the weld makes b move with the slider: hinge + ball + slide (5) with rank 5 -> rigid
     assert _rank(m) == 5
     assert check(m, samples=5).ok
+
+
+def test_new_constraint_api(tmp_path):
+    """Pinocchio 4's PointAnchor/FrameAnchor constraint models are accepted like RigidConstraintModel."""
+    import pinocchio as pin
+    from pinlocal.io.pinocchio import from_pinocchio
+    p = tmp_path / "rrr.xml"
+    p.write_text(FOURBAR_CONNECT)
+    model, points, frames = pin.buildModelAndConstraintsFromMJCF(str(p))[:3]
+    assert len(points) == 1 and len(frames) == 0
+    m = from_pinocchio(model, list(points) + list(frames))
+    legacy = pinlocal.load(str(p))
+    assert m.n == legacy.n == 6
+    assert np.allclose(m.screw_array(), legacy.screw_array())
+    assert np.allclose(np.array(m.loops[0].closure, dtype=float), np.array(legacy.loops[0].closure, dtype=float))
+    assert check(m, samples=3).ok
+    model_b, _, welds = pin.buildModelAndConstraintsFromMJCF(os.path.join(MODELS, "bennett_mjcf.xml"))[:3]
+    w = from_pinocchio(model_b, list(welds))       # FrameAnchorConstraintModel: 6d
+    assert w.n == 4 and _rank(w) == 3 and check(w, samples=3).ok
