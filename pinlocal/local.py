@@ -1250,7 +1250,7 @@ def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tol: float, m_
     if exact:
         Mq = tuple(tuple(flint.fmpq(z) for z in row) for row in Mq)
     Mf = np.array([[float(z) for z in row] for row in Mq])
-    F = _linear_subst(G, Mq, exact)
+    F = _zero_filter(_linear_subst(G, Mq, exact), exact)
     halves: list[HalfBranch] = []
     lines: dict = {}
     others = [e for i, e in enumerate(eqs) if i != k]
