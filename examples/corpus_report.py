@@ -29,6 +29,12 @@ import pinlocal  # noqa: E402
 from pinlocal.assembly import assemble, gimbal_margins  # noqa: E402
 from pinlocal.io.pinocchio import check  # noqa: E402
 
+try:  # imported once here so that the per-robot times do not include module imports
+    from pinlocal.analysis import analysis_json, analyze  # noqa: E402
+except ImportError:  # pragma: no cover - the analysis issue is not merged
+    analyze = analysis_json = None
+import pinocchio  # noqa: E402,F401  (same reason)
+
 DEFAULT_CORPUS = os.path.join(os.path.dirname(REPO), "shared", "corpus", "example-parallel-robots")
 TOL = 1e-9          # relative rank tolerance (largest singular value) for the first-order fallback
 
@@ -69,9 +75,7 @@ def analyse_robot(urdf: str) -> dict:
            "rebased": len(mech.robot.charts), "min_margin_before": min(before.values()) if before else None,
            "t_load": t_load, "t_assemble": t_asm}
     t2 = time.perf_counter()
-    try:
-        from pinlocal.analysis import analysis_json, analyze
-    except ImportError:
+    if analyze is None:
         row["analysis"] = None
     else:
         doc = analysis_json(analyze(mech))
@@ -165,8 +169,12 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
         "",
     ]
     if have_analysis:
+        regular = [r["robot"] for r in rows if r["analysis"] and r["analysis"].get("type") == "regular"]
         lines += ["Local DOF, type and singularity flags are those of `pinlocal analyze` (SPEC 5.2) at the "
-                  "assembled configuration.", ""]
+                  "assembled configuration"
+                  + (f"; {len(regular)} of {len(rows)} robots are regular there (local DOF = differential DOF): "
+                     "damped least squares from q = 0 lands on generic closed configurations, as expected"
+                     if regular else "") + ".", ""]
     return "\n".join(lines)
 
 
