@@ -136,16 +136,20 @@ def expand_loop(screws: Sequence[Sequence[Any]], variables: Sequence[Any], order
     for k in range(1, order + 1):
         h = prefix[k - 1][m]                      # h^(k) = sum_i x_i d^(k-1) S_i  (eq. hk)
         fk = hat_c(h, zero)
+        # the products d^i f d^(k-i) f^-1, i = 1..k-1, occur in both (dkf) and (dkfinv): form them once
+        # (they dominate the cost at high order: polynomial products of degrees i and k-i)
+        prods = [matmul_c(df[i], dfinv[k - i]) for i in range(1, k)]
         for i in range(1, k):
             c = comb(k - 1, i - 1)
-            p = matmul_c(df[i], dfinv[k - i])
+            p = prods[i - 1]
             fk = [[fk[a][b] - (p[a][b] * c if c != 1 else p[a][b]) for b in range(4)] for a in range(3)]
         df.append(fk)
         gk = [[-fk[a][b] for b in range(4)] for a in range(3)]   # i = k term: d^k f . f^-1(q) = d^k f
         for i in range(1, k):
             c = comb(k, i)
-            p = matmul_c(df[i], dfinv[k - i])
+            p = prods[i - 1]
             gk = [[gk[a][b] - p[a][b] * c for b in range(4)] for a in range(3)]
+        del prods
         dfinv.append(gk)
     return LoopSeries(joints=(), dS=dS, df=df, dfinv=dfinv)
 
