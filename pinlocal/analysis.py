@@ -15,7 +15,7 @@
   :func:`pinlocal.strata.rank_strata` when that module is present; otherwise ``True`` when
   c-space singular, as the seed proves, and ``None`` = undecided).
 
-The approximation order ``nu`` is raised automatically (4, 6, 8, 12, 16) until two
+The approximation order ``nu`` is raised automatically (4, 5, 6, 8, 12, 16) until two
 consecutive orders give the same determined answer; ``approximation_order`` is the first of
 the two.  ``V^nu`` itself (eq. Vk) is available as a polynomial system, :func:`approximation`.
 """
@@ -38,7 +38,7 @@ from .screws import bracket_c
 __all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "max_rank",
            "screw_algebra_bound", "LocalSystem", "approximation"]
 
-_SCHEDULE_2D = (4, 6, 8, 12, 16)
+_SCHEDULE_2D = (4, 5, 6, 8, 12, 16)
 _SCHEDULE_HIGH = (3,)
 
 
@@ -108,15 +108,28 @@ def max_rank(mechanism: Mechanism, samples: int = 4, tol: float | None = None, s
     tol = DEFAULT_TOL if tol is None else tol
     m = mechanism.substituted() if mechanism.parameters else mechanism
     rng = np.random.default_rng(seed)
+    Y = m.screw_array()
     best = 0
     for _ in range(samples):
-        J = m.jacobian(rng.uniform(-np.pi, np.pi, m.n))
+        J = _jacobian(m, Y, rng.uniform(-np.pi, np.pi, m.n))
         if J.size == 0:
             continue
         s = np.linalg.svd(J, compute_uv=False)
         if s[0] > 0:
             best = max(best, int(np.sum(s > tol * s[0])))
     return best
+
+
+def _jacobian(m: Mechanism, Y: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``J(q)`` (seed eqs. Si, J) from a float screw array (the open chains: loops need not close)."""
+    from .screws import Ad, exp_screw
+    J = np.zeros((6 * m.gamma, m.n))
+    for l, loop in enumerate(m.loops):
+        g = np.eye(4)
+        for j, s in zip(loop.joints, loop.signs):
+            g = g @ exp_screw(s * Y[j], q[j])
+            J[6 * l:6 * l + 6, j] += s * (Ad(g) @ Y[j])
+    return J
 
 
 def screw_algebra_bound(mechanism: Mechanism, q: Sequence[float] | None = None, tol: float | None = None) -> int:
@@ -210,16 +223,18 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     """
     mech = mechanism.substituted() if mechanism.parameters else mechanism
     tol = DEFAULT_TOL if tol is None else float(tol)
-    first = reduce(mech, 1, q=q, tol=tol)
     if order is not None:
         schedule = (int(order),)
     else:
+        first = reduce(mech, 1, q=q, tol=tol)
         schedule = _SCHEDULE_2D if first.d <= 2 else _SCHEDULE_HIGH
     prev = None
     result = None
+    last_red = None
     last_err: Exception | None = None
     for K in schedule:
-        red = reduce(mech, K, q=q, tol=tol)
+        red = reduce(mech, K, q=q, tol=tol, previous=last_red)
+        last_red = red
         try:
             gm = germ(red.g, red.d, K, red.exact, tol)
         except UnsupportedError as exc:

@@ -60,6 +60,11 @@ def to_fmpq(v: Any) -> flint.fmpq:
         return v
     if isinstance(v, int):
         return flint.fmpq(v)
+    return _sympy_to_fmpq(v)
+
+
+@lru_cache(maxsize=4096)
+def _sympy_to_fmpq(v: Any) -> flint.fmpq:
     r = sp.Rational(sp.nsimplify(v) if isinstance(v, str) else v)
     return flint.fmpq(int(r.p), int(r.q))
 
@@ -410,6 +415,7 @@ class Reduction:
     q: np.ndarray | None
     _xs: list = field(repr=False, default_factory=list)      # internal graded series (ring elements)
     _ring: Any = field(repr=False, default=None)
+    _scale: dict = field(repr=False, default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -543,7 +549,7 @@ def _compose_terms(terms: dict, xs: Sequence[Any], R: Any) -> Any:
 
 
 def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
-           tol: float | None = None) -> Reduction:
+           tol: float | None = None, *, previous: "Reduction | None" = None) -> Reduction:
     """Reduce ``V`` at ``q`` to its bifurcation equations in the kernel coordinates (module docstring, 1-2).
 
     Parameters
@@ -560,6 +566,9 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
         Relative tolerance of the floating rank (singular values below ``tol * s_max``
         are zero) and of zero coefficients (relative to the size of the terms of the
         same degree); default :data:`DEFAULT_TOL`.
+    previous : Reduction, optional
+        A reduction of the same mechanism, configuration and tolerance at a lower order:
+        its ``x(u)`` (correct through its order) is continued instead of recomputed.
 
     Returns
     -------
@@ -632,6 +641,16 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
                 acc = acc + Rfull.var(k) * Kmat_q[i][k]
         xs.append(acc)
     scale = {1: float(np.max(np.abs(Jf))) if Jf.size else 1.0}
+    j_start = 1
+    if (previous is not None and previous.order < order and previous.rank == r and previous.exact == exact
+            and previous.pivots == tuple(pivots) and previous.rows == tuple(rows) and previous.tol == tol
+            and previous.mechanism is mech
+            and ((previous.q is None and qv is None)
+                 or (previous.q is not None and qv is not None and np.array_equal(previous.q, qv)))):
+        xs = [Rfull.wrap(x.p) if isinstance(x, QS) else (Rfull.wrap(x.c) if isinstance(x, FS) else x)
+              for x in previous._xs]
+        scale.update(previous._scale)
+        j_start = previous.order
 
     def run(K: int) -> list:
         R = QSeriesRing(d, K) if exact else FSeriesRing(d, K)
@@ -639,7 +658,7 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
         return _log_coordinates(mech, R, qv, K), R
 
     if d > 0 and r > 0:
-        for j in range(1, order):
+        for j in range(j_start, order):
             xi, R = run(j + 1)
             if not exact:
                 lo, hi = R.off[j + 1], R.off[j + 2]
@@ -694,7 +713,7 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
     return Reduction(mechanism=mech, rank=r, d=d, exact=exact, tol=tol, order=order, kernel=kernel,
                      free=tuple(free), pivots=tuple(pivots), rows=tuple(rows), x_of_u=x_of_u, g=g,
                      g_rows=tuple(g_rows), jacobian=Jf, singular_values=sv, residual=residual, q=qv,
-                     _xs=xs, _ring=Rfull)
+                     _xs=xs, _ring=Rfull, _scale=dict(scale))
 
 
 # --------------------------------------------------------------------------
