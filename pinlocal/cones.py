@@ -73,6 +73,8 @@ def tangent_cone(reduction: Reduction, g: Germ) -> TangentCone:
         return TangentCone(1, d, [], [], [(1, d)], True)
     m = g.min_order
     lines, exact_lines, seq = [], [], []
+    if g.sequence is not None:
+        return TangentCone(g.cone_order, g.cone_dimension, [], [], list(g.sequence), False)
     for i in range(1, g.cone_order + 1):
         if i < m:
             seq.append((i, d))

@@ -781,9 +781,10 @@ class Germ:
     cone_order, cone_dimension : int
         The sequence ``K^1 ⊇ K^2 ⊇ ...`` of the germ (seed eqs. CqV, Ki) is stable from
         ``cone_order`` on, with this dimension.
-    embedding : list or None
-        After elimination of equations with linear parts: the series ``u(v)`` of the
-        parametrisation of the remaining coordinates (internal).
+    d : int
+        Number of variables.
+    sequence : list of (int, int or None) or None
+        ``(i, dim K^i)`` when the germ computed it directly (``None`` entries: not decided).
     """
 
     local_dimension: int
@@ -795,6 +796,7 @@ class Germ:
     cone_order: int
     cone_dimension: int
     d: int
+    sequence: list | None = None
 
 
 def _as_dicts(equations: Sequence[Any], d: int, order: int, exact: bool) -> list[dict]:
@@ -887,8 +889,51 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tol: float) -> Germ:
         return Germ(0, [], "isolated", order, m_min, [ConeLine(np.array([1.0]), (1,), m_min)], m_min, 0, 1)
     if d == 2:
         return _germ2(eqs, order, exact, tol, m_min)
-    raise UnsupportedError(f"real germ in {d} kernel coordinates without linear terms: only d <= 2 is "
-                           "classified (no linear equation left to eliminate)")
+    return _germ_high(eqs, d, order, m_min)
+
+
+def _form_evaluator(form: dict, d: int) -> Callable[[np.ndarray], np.ndarray]:
+    E = np.array(list(form.keys()), dtype=float).reshape(-1, d)
+    c = np.array([float(v) for v in form.values()])
+    c = c / max(np.max(np.abs(c)), 1e-300)
+    return lambda a: np.prod(np.asarray(a)[..., None, :] ** E, axis=-1) @ c
+
+
+def _germ_high(eqs: list[dict], d: int, order: int, m_min: int, starts: int = 60) -> Germ:
+    """``d >= 3``, no linear terms: certify an isolated point from the lowest-order forms.
+
+    If the lowest forms ``G_j`` (degree ``m_j``) of the equations with ``m_j <= i`` have no
+    common real zero on the unit sphere, then ``max_j |g_j(u)| / |u|^(m_j) >= c > 0`` near 0,
+    so ``0`` is isolated, and every arc has contact ``<= i`` (``K^i = {0}``).  The absence of a
+    common zero is decided numerically: the minimum of ``sum_j G_j(a)^2`` (forms scaled to unit
+    largest coefficient) over the sphere, from ``starts`` seeded random starts, must exceed 1e-6.
+    Otherwise the germ is not decided here (UnsupportedError).
+    """
+    from scipy.optimize import least_squares
+    forms = []
+    for e in eqs:
+        mj = min(sum(mm) for mm in e)
+        forms.append((mj, _form_evaluator({mm: c for mm, c in e.items() if sum(mm) == mj}, d)))
+    rng = np.random.default_rng(12345)
+    X0 = rng.normal(size=(starts, d))
+    for i in sorted({mj for mj, _ in forms}):
+        active = [f for mj, f in forms if mj <= i]
+
+        def res(a, active=active):
+            a = a / np.linalg.norm(a)
+            return np.array([f(a) for f in active])
+
+        best = np.inf
+        for x0 in X0:
+            sol = least_squares(res, x0, xtol=1e-14, ftol=1e-14, gtol=1e-14)
+            best = min(best, float(np.sum(sol.fun ** 2)))
+            if best < 1e-10:
+                break
+        if best > 1e-6:
+            seq = [(k, d) for k in range(1, m_min)] + [(k, None) for k in range(m_min, i)] + [(i, 0)]
+            return Germ(0, [], "isolated", order, m_min, [], i, 0, d, sequence=seq)
+    raise UnsupportedError(f"real germ in {d} kernel coordinates: the lowest-order forms of the bifurcation "
+                           "equations have a common real zero; deciding such germs for d >= 3 is not implemented")
 
 
 # ---------------------------------------------------------------- elimination of linear equations

@@ -153,3 +153,17 @@ def test_compose_matches_numeric_substitution():
     xv = red.x_at(u)
     want = xv[0] * xv[4] - xv[2] ** 2 + 7 * xv[9] ** 3
     assert abs(_eval(c, u, 2) - want) < 1e-14 and abs(want) > 1e-9
+
+
+def test_three_unknowns_isolated_certificate():
+    # x^2 + y^2 + z^2 = 0: only the origin; K^2 = {0}
+    g = germ([{(2, 0, 0): 1, (0, 2, 0): 1, (0, 0, 2): 1}], 3, 5, exact=True)
+    assert (g.local_dimension, g.type, g.cone_order) == (0, "isolated", 2)
+    # x^2 + y^2 = 0 and z^3 + xyz = 0: the quadrics alone vanish on the z axis, the cubic's form does not
+    g = germ([{(2, 0, 0): 1, (0, 2, 0): 1}, {(0, 0, 3): 1, (1, 1, 1): 1}], 3, 5, exact=True)
+    assert (g.local_dimension, g.type, g.cone_order) == (0, "isolated", 3)
+
+
+def test_three_unknowns_undecided_raises():
+    with pytest.raises(UnsupportedError):
+        germ([{(2, 0, 0): 1, (0, 2, 0): -1}], 3, 5, exact=True)     # a real cone x^2 = y^2 in R^3
