@@ -210,5 +210,8 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
     desc = (f"URDF {os.path.basename(path)} with closures {os.path.basename(ypath)}: "
             f"{len(constraints)} closure(s) ({', '.join(spec['type']) or 'none'}), "
             f"actuated: {', '.join(spec['name_mot']) or 'none'}")
-    return from_pinocchio(model, constraints, name=model0.name or os.path.basename(path), actuated=spec["name_mot"],
+    # corpus convention <robot>/robot.urdf: the folder names the robot (CAD exports all say "onshape")
+    stem = os.path.splitext(os.path.basename(path))[0]
+    name = os.path.basename(folder) if stem == "robot" else (model0.name or stem)
+    return from_pinocchio(model, constraints, name=name, actuated=spec["name_mot"],
                           source=path, description=desc, closure_names=spec["closed_loop"], geometry=geometry)
