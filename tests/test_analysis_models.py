@@ -157,3 +157,34 @@ def test_invariant_under_loop_reversal(name, loop):
     a1 = analyze(mechanism_from_dict(_as_dict(m, loops=loops)))
     assert _signature(a1) == _signature(a0)
     assert _rays(a1) == _rays(a0)
+
+
+# ------------------------------------------------------------------ flat 4-bars, hand-derived rule
+
+from hypothesis import given, settings, strategies as st   # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.integers(-6, 6), min_size=4, max_size=4, unique=True))
+def test_flat_four_bars(xs):
+    """A planar 4R loop with its four joints on a line (at x = xs) is a change-point linkage at its flat
+    configuration: two smooth branches cross (bifurcation), unless the longest link is as long as the
+    other three together -- then the flat configuration is the only one (isolated).  Classical geometry
+    (Grashof / triangle inequality of the closed chain), independent of the computation."""
+    d = {"name": "flat 4-bar", "joint": [{"name": str(i + 1), "axis": [0, 0, 1], "point": [x, 0, 0]}
+                                         for i, x in enumerate(xs)],
+         "loop": [{"name": "L", "joints": ["1", "2", "3", "4"]}]}
+    a = analyze(mechanism_from_dict(d))
+    lengths = [abs(xs[(i + 1) % 4] - xs[i]) for i in range(4)]
+    rigid = 2 * max(lengths) == sum(lengths)
+    assert a.rank == 2 and a.max_rank == 3
+    if rigid:
+        assert (a.type, a.local_dof, a.branches) == ("isolated", 0, [])
+    else:
+        assert (a.type, a.local_dof, len(a.branches)) == ("bifurcation", 1, 4)
+        assert all(b.smooth for b in a.branches)
+        system = LoopClosure.at(a.mechanism)
+        for b in a.branches:
+            xp = b.predict(1e-3)
+            xc, res, ok = correct(system, xp)
+            assert ok and np.linalg.norm(xc - xp) < 1e-6 * np.linalg.norm(xp)   # O(|x|^(nu+1))
