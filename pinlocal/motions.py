@@ -359,6 +359,13 @@ def trace(system, start: Predictor | np.ndarray, *, steps: int = 24, step_size: 
         if nx == 0 or not np.all(np.isfinite(xp)):
             h /= 2
             continue
+        if abs(nx - h) > 0.05 * h:
+            # the branch parameter need not be arclength: aim at |x| = h (|x| ~ s to first order)
+            xp = np.asarray(predictor(h * h / nx), dtype=float)
+            nx = float(np.linalg.norm(xp))
+            if nx == 0 or not np.all(np.isfinite(xp)):
+                h /= 2
+                continue
         t = xp / nx
         x, r, ok = correct(system, xp, normal=t, offset=nx, tol=tol)
         if ok and np.linalg.norm(x) > 0.5 * nx and float(x @ xp) > 0.7 * nx * np.linalg.norm(x):
@@ -455,7 +462,7 @@ def _sphere_directions(d: int, samples: int) -> np.ndarray:
     return u / np.linalg.norm(u, axis=1, keepdims=True)
 
 
-def half_branch_starts(system, radius: float, *, samples: int = 48, tol: float = DEFAULT_TOL,
+def half_branch_starts(system, radius: float, *, samples: int = 32, tol: float = DEFAULT_TOL,
                        max_points: int | None = None) -> np.ndarray:
     """Points of ``{F = 0} ∩ {|x| = radius}`` found from directions of ``ker dF(0)``.
 

@@ -125,15 +125,40 @@ def _segment_transform(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 # drawing
 # --------------------------------------------------------------------------
 
+def _overlap(a, b, c, d, eps: float) -> bool:
+    """Do segments ``ab`` and ``cd`` lie on one line and share more than a point?"""
+    u = b - a
+    L = float(np.linalg.norm(u))
+    if L < eps:
+        return False
+    u = u / L
+    for p in (c, d):
+        if np.linalg.norm(np.cross(u, p - a)) > eps:
+            return False
+    tc, td = float(u @ (c - a)), float(u @ (d - a))
+    return min(L, max(tc, td)) - max(0.0, min(tc, td)) > eps
+
+
 def _layers(geom: LinkageGeometry, radius: float) -> np.ndarray:
-    """Offsets of the bodies along the common axis of a planar linkage (so folded links do not overlap)."""
+    """Offsets of the bodies along the common axis of a planar linkage.
+
+    Bodies whose bars overlap at the reference configuration (a folded
+    linkage) get different layers (greedy colouring); the others share one.
+    """
     off = np.zeros((len(geom.bodies), 3))
-    if geom.normal is not None:
-        k = 0
-        for i, b in enumerate(geom.bodies):
-            if not b.ground:
-                k += 1
-                off[i] = geom.normal * (2.4 * radius * k)
+    if geom.normal is None:
+        return off
+    bars: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for i, a, b in joint_lines(geom):
+        bars.setdefault(i, []).append((geom.anchors[a], geom.anchors[b]))
+    eps = 1e-6 * geom.scale
+    layer: dict[int, int] = {}
+    order = [geom.ground] + [i for i in range(len(geom.bodies)) if i != geom.ground]
+    for i in order:
+        taken = {layer[k] for k in layer
+                 if any(_overlap(a, b, c, d, eps) for a, b in bars.get(i, []) for c, d in bars.get(k, []))}
+        layer[i] = next(x for x in range(len(geom.bodies) + 1) if x not in taken)
+        off[i] = geom.normal * (2.2 * radius * layer[i])
     return off
 
 
@@ -183,8 +208,8 @@ def _set_camera(vis, geom: LinkageGeometry) -> None:
     """Centre the linkage at the origin (the orbit target) and look at it from its normal."""
     _, _, mtf = _meshcat()
     centre = geom.anchors.mean(axis=0) if len(geom.anchors) else np.zeros(3)
-    vis["/pinlocal"].set_transform(mtf.translation_matrix(-centre))
-    d = 1.25 * geom.scale
+    vis["pinlocal"].set_transform(mtf.translation_matrix(-centre))
+    d = 0.95 * geom.scale
     if geom.normal is not None and abs(geom.normal[2]) > 0.9:
         view = np.array([0.0, -0.3, 1.0])            # planar in xy: from above, slightly tilted
     elif geom.normal is not None:
@@ -196,6 +221,70 @@ def _set_camera(vis, geom: LinkageGeometry) -> None:
     vis["/Cameras/default/rotated/<object>"].set_property("position", [float(view[0]), float(view[2]), float(-view[1])])
     vis["/Grid"].set_property("visible", False)
     vis["/Axes"].set_property("visible", False)
+
+
+def _robot_visuals(mech: Mechanism):
+    """``(robot, visual_model)`` when the mechanism is a robot with mesh geometry, else None."""
+    robot = getattr(mech, "robot", None)
+    if robot is None or not hasattr(robot, "visual_model") or not hasattr(robot, "pin_configuration"):
+        return None
+    try:
+        vm = robot.visual_model()
+    except Exception as exc:   # noqa: BLE001 - meshes missing: fall back to generated geometry
+        print(f"pinlocal: robot meshes unavailable ({exc}); drawing generated geometry", file=sys.stderr)
+        return None
+    if vm is None or len(vm.geometryObjects) == 0:
+        return None
+    return robot, vm
+
+
+def _robot_scene(vis, robot, vm, q0: np.ndarray, motions: MotionSet, anim) -> None:
+    """The robot's own meshes through Pinocchio's meshcat visualizer; motions as coloured copies."""
+    import warnings
+
+    import pinocchio as pin
+    from pinocchio.visualize import MeshcatVisualizer
+
+    def loaded(root: str, color=None):
+        viz = MeshcatVisualizer(robot.model, None, vm)
+        viz.initViewer(viewer=vis)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            viz.loadViewerModel(rootNodeName=root, visual_color=color)
+        return viz
+
+    viz = loaded("pinlocal/linkage")
+    viz.display(robot.pin_configuration(q0))
+    for k, mo in enumerate(motions.motions):
+        c = _MOTION_COLORS[k % len(_MOTION_COLORS)]
+        rgba = [((c >> 16) & 255) / 255, ((c >> 8) & 255) / 255, (c & 255) / 255, 0.55]
+        folder = f"pinlocal/motions/{mo.label.replace(' ', '_')}"
+        ghost = loaded(folder, rgba)
+        ghost.display(robot.pin_configuration(q0))
+        frames = list(range(len(mo.q))) + list(range(len(mo.q) - 2, 0, -1))
+        for f, row in enumerate(frames):
+            pin.forwardKinematics(ghost.model, ghost.data, robot.pin_configuration(mo.q[row]))
+            pin.updateGeometryPlacements(ghost.model, ghost.data, ghost.visual_model, ghost.visual_data)
+            with anim.at_frame(vis, f) as frame:
+                for gid, obj in enumerate(ghost.visual_model.geometryObjects):
+                    T = ghost.visual_data.oMg[gid].homogeneous.copy()
+                    T[:3, :3] = T[:3, :3] @ np.diag(obj.meshScale)
+                    frame[ghost.getViewerNodeName(obj, pin.GeometryType.VISUAL)].set_transform(T)
+
+
+def _robot_camera(vis, robot, vm, q0: np.ndarray) -> None:
+    import pinocchio as pin
+    data = robot.model.createData()
+    gdata = pin.GeometryData(vm)
+    pin.forwardKinematics(robot.model, data, robot.pin_configuration(q0))
+    pin.updateGeometryPlacements(robot.model, data, vm, gdata)
+    P = np.array([gdata.oMg[i].translation for i in range(len(vm.geometryObjects))])
+    d = 2.5 * max(float(np.max(np.ptp(P, axis=0))) if len(P) > 1 else 0.0, 0.1)
+    _, _, mtf = _meshcat()
+    vis["pinlocal"].set_transform(mtf.translation_matrix(-P.mean(axis=0)))
+    view = d * np.array([0.6, -1.0, 0.5]) / np.linalg.norm([0.6, -1.0, 0.5])
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(view[0]), float(view[2]), float(-view[1])])
+    vis["/Grid"].set_property("visible", False)
 
 
 def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions: MotionSet | None = None,
@@ -223,29 +312,27 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
     m.require_closed(q0)
     if motions is None:
         motions = candidate_motions(m, q0)
-    geom = linkage_geometry(m)
     N = motions.kernel
     mobile = {j for j in range(m.n) if N.shape[1] and float(np.max(np.abs(N[j]))) > 1e-8}
-    vis["/pinlocal"].delete()
+    vis["pinlocal"].delete()
+    anim = meshcat.animation.Animation(default_framerate=fps)
+    robot = _robot_visuals(mech)
+    if robot is not None:
+        _robot_camera(vis, robot[0], robot[1], q0)
+        _robot_scene(vis, robot[0], robot[1], q0, motions, anim)
+        return _finish(vis, m, motions, anim, mobile,
+                       [f"pinlocal/motions/{mo.label.replace(' ', '_')}" for mo in motions.motions])
+    geom = linkage_geometry(m)
     _set_camera(vis, geom)
-    _draw_linkage(vis, geom, m, "/pinlocal/linkage", mobile)
+    _draw_linkage(vis, geom, m, "pinlocal/linkage", mobile)
     G0 = body_placements(geom, m, q0)
     for i, b in enumerate(geom.bodies):
-        vis[f"/pinlocal/linkage/{b.name}"].set_transform(G0[i])
+        vis[f"pinlocal/linkage/{b.name}"].set_transform(G0[i])
 
-    anim = meshcat.animation.Animation(default_framerate=fps)
     paths = []
-    legend_lines = [f"{m.name}", f"rank J = {motions.rank} of n = {m.n};  * : joint in supp ker J"]
-    legend_colors: list[int | None] = [None, None]
-    if motions.type:
-        legend_lines.append(f"type: {motions.type}, local DOF {motions.local_dof}")
-        legend_colors.append(None)
-    if motions.note:
-        legend_lines.append(motions.note)
-        legend_colors.append(None)
     for k, mo in enumerate(motions.motions):
         color = _MOTION_COLORS[k % len(_MOTION_COLORS)]
-        folder = f"/pinlocal/motions/{mo.label.replace(' ', '_')}"
+        folder = f"pinlocal/motions/{mo.label.replace(' ', '_')}"
         paths.append(folder)
         _draw_linkage(vis, geom, m, folder, mobile, color=color, opacity=0.55, labels=False)
         frames = list(range(len(mo.q))) + list(range(len(mo.q) - 2, 0, -1))   # out and back
@@ -256,6 +343,21 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
                     frame[f"{folder}/{b.name}"].set_transform(G[i])
         for i, b in enumerate(geom.bodies):
             vis[f"{folder}/{b.name}"].set_transform(G0[i])
+    return _finish(vis, m, motions, anim, mobile, paths)
+
+
+def _finish(vis, m: Mechanism, motions: MotionSet, anim, mobile: set[int], paths: list[str]) -> SceneInfo:
+    """Legend lines and the animation of all motions."""
+    legend_lines = [f"{m.name}", f"rank J = {motions.rank} of n = {m.n};  * : joint in supp ker J"]
+    legend_colors: list[int | None] = [None, None]
+    if motions.type:
+        legend_lines.append(f"type: {motions.type}, local DOF {motions.local_dof}")
+        legend_colors.append(None)
+    if motions.note:
+        legend_lines.append(motions.note)
+        legend_colors.append(None)
+    for k, mo in enumerate(motions.motions):
+        color = _MOTION_COLORS[k % len(_MOTION_COLORS)]
         moving = ",".join(m.joints[j].name for j in mo.moving_joints())
         legend_lines.append(f"{mo.label}{'' if mo.smooth is None else (' smooth' if mo.smooth else ' non-smooth')}"
                             f": moves {moving}")
