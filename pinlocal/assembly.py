@@ -37,7 +37,7 @@ from .errors import ModelError, NotClosedError
 from .mechanism import Mechanism
 from .screws import Ad, exp_screw, hat, inverse_transform
 
-__all__ = ["assemble", "loop_residual", "gimbal_margins"]
+__all__ = ["assemble", "at_configuration", "loop_residual", "gimbal_margins", "rebase_triple"]
 
 
 def loop_residual(mech: Mechanism, q: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -153,6 +153,21 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
     if rebase_spherical:
         out = _rebase_locked_triples(out, gimbal_threshold)
     return out
+
+
+def at_configuration(mech: Mechanism, q: Sequence[float], *, tol: float = 1e-9,
+                     gimbal_threshold: float = 0.3) -> Mechanism:
+    """The mechanism with ``q0 = q`` (``--at Q``) after checking that ``q`` is closed.
+
+    Spherical revolute triples near their gimbal singularity at ``q`` are
+    re-based there (see :func:`rebase_triple`), so that analysing at ``q``
+    reports no artificial singularity.  Raises :class:`NotClosedError` when a
+    loop does not close at ``q`` (relative tolerance ``tol``).
+    """
+    q = mech.configuration(q)
+    mech.require_closed(q, tol)
+    out = replace(mech, q0=tuple(float(v) for v in q))
+    return _rebase_locked_triples(out, gimbal_threshold)
 
 
 # ------------------------------------------------------------- gimbal guard

@@ -74,6 +74,12 @@ def load_model(args: argparse.Namespace):
         from .assembly import assemble
         mech = assemble(mech, q)
         q = None
+    elif q is not None and getattr(mech, "robot", None) is not None and getattr(args, "command", "") != "check":
+        # robots: --at Q becomes the configuration of interest, spherical triples
+        # near their gimbal singularity re-based there (no artificial singularity)
+        from .assembly import at_configuration
+        mech = at_configuration(mech, q)
+        q = None
     return mech, q
 
 

@@ -149,3 +149,20 @@ def test_at_analyses_any_closed_configuration(capsys):
     assert '"degree":2' in capsys.readouterr().out
     assert main(["expand", path, "--order", "2", "--at", "0.4,0,0,0,0,0,0,0"]) == 2
     assert "does not close" in capsys.readouterr().err
+
+
+def test_at_a_gimbal_locked_configuration_is_re_based(tmp_path, capsys):
+    """--at Q with a closure sphere at its gimbal lock: analysed as the linkage (rank 3), not the chart."""
+    import json
+    (tmp_path / "robot.urdf").write_text(GIMBAL)
+    (tmp_path / "robot.yaml").write_text("closed_loop: [['arm_tip', 'anchor']]\ntype: ['3d']\n")
+    path = str(tmp_path / "robot.urdf")
+    q = f"{np.pi / 2!r},0,{np.pi / 2!r},0"
+    from pinlocal.assembly import at_configuration
+    m = at_configuration(pinlocal.load(path), [float(v) for v in q.split(",")])
+    assert _rank(m) == 3 and m.q0[1:] == (0.0, 0.0, 0.0)
+    pytest.importorskip("pinlocal.analysis")
+    assert main(["analyze", path, f"--at={q}", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["rank"] == 3 and doc["differential_dof"] == 1 and doc["local_dof"] == 1
+    assert doc["type"] == "regular"
