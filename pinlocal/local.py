@@ -173,7 +173,7 @@ def graded_monomials(d: int, K: int) -> tuple[np.ndarray, np.ndarray]:
                 e[i] += 1
             rows.append(e)
         off.append(len(rows))
-    return np.array(rows, dtype=np.int64).reshape(-1, d), np.array(off)
+    return np.array(rows, dtype=np.int64).reshape(len(rows), d), np.array(off)
 
 
 @lru_cache(maxsize=None)
@@ -954,6 +954,8 @@ def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tol: float) -> 
     rho = len(rows)
     free = [i for i in range(d) if i not in piv]
     d2 = d - rho
+    if d2 == 0:      # every coordinate is eliminated: the linear parts alone make 0 isolated
+        return Germ(0, [], "isolated", order, 1, [], 1, 0, d, sequence=[(1, 0)])
     R = QSeriesRing(d2, order) if exact else FSeriesRing(d2, order)
     if exact:
         Mi = flint.fmpq_mat([[to_fmpq(lin[a][b]) for b in piv] for a in rows]).inv()
