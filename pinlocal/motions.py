@@ -637,7 +637,8 @@ def candidate_motions(mechanism: Mechanism, q: Sequence[float] | None = None, *,
                     starts.append((f"{name}ker {k + 1}", sgn * N[:, k], None, "kernel", sgn * N[:, k]))
             note = note or "germ of dimension > 1: kernel directions"
     motions = []
-    for label, t, smooth, source, pred in starts:
+    from .progress import progress
+    for label, t, smooth, source, pred in progress(starts, desc="tracing motions"):
         tr = trace(system, pred, steps=steps, step_size=step_size)
         Q = system.q0[None, :] + tr.x
         res = np.array([system.mechanism.closure_residual(qq) for qq in Q])

@@ -279,3 +279,19 @@ def test_show_serves_the_scene_until_interrupted():
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+
+
+def test_draw_configurations_of_the_two_cusp_half_branches(tmp_path):
+    from pinlocal.viz.plots import draw_configurations
+    m = _model("double_watt")
+    ms = candidate_motions(m, steps=8, step_size=0.03)
+    a, b = ms.motions
+    out = draw_configurations(m, [a.q[-1], b.q[-1]], ["a", "b"], str(tmp_path / "two.png"))
+    assert open(out, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    # two different nearby configurations, both closed, both ~0.24 from q0
+    assert np.linalg.norm(a.q[-1] - b.q[-1]) > 0.05
+    for mo in (a, b):
+        assert m.closure_residual(mo.q[-1]) < 1e-9
+        assert np.linalg.norm(mo.q[-1]) == pytest.approx(0.24, rel=0.2)
+    with pytest.raises(pinlocal.UnsupportedError):
+        draw_configurations(_model("bennett"), [np.zeros(4)], ["x"], str(tmp_path / "b.png"))

@@ -51,6 +51,7 @@ __all__ = ["build_scene", "scene_html", "network_references", "show_command", "S
 _BODY_COLORS = [0x4c72b0, 0x55a868, 0x8172b2, 0xccb974, 0x64b5cd, 0x8c8c8c, 0xdd8452, 0x937860, 0xda8bc3]
 _MOTION_COLORS = [0xd62728, 0x1f77b4, 0x2ca02c, 0x9467bd, 0xff7f0e, 0x17becf, 0xe377c2, 0xbcbd22]
 _GROUND_COLOR = 0x7f7f7f
+_SHOWN = 4            # motions visible when the page opens (the others are listed and can be ticked)
 _MOBILE_JOINT = 0xff8800
 _LOCKED_JOINT = 0x333333
 
@@ -162,11 +163,18 @@ def _layers(geom: LinkageGeometry, radius: float) -> np.ndarray:
     return off
 
 
+def _sizes(geom: LinkageGeometry) -> tuple[float, float]:
+    """Bar radius and label size: a fraction of the linkage size, capped by the typical link length."""
+    lengths = [float(np.linalg.norm(geom.anchors[a] - geom.anchors[b])) for _, a, b in joint_lines(geom)]
+    typical = float(np.median(lengths)) if lengths else geom.scale
+    return min(0.025 * geom.scale, 0.08 * typical), min(0.32 * geom.scale, 1.2 * typical)
+
+
 def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile: set[int],
                   color: int | None = None, opacity: float = 1.0, labels: bool = True) -> None:
     """Bars, joints and labels of every body under ``root/<body>`` (reference geometry)."""
     _, mg, mtf = _meshcat()
-    r = 0.025 * geom.scale
+    r, S = _sizes(geom)
     off = _layers(geom, r)
 
     def mat(c):
@@ -200,7 +208,6 @@ def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile
             side = np.cross(e, [0.0, 0.0, 1.0]) if abs(e[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
             side = side / np.linalg.norm(side)
             pos = p + off[B] + 0.09 * geom.scale * side + 3 * r * e
-            S = 0.32 * geom.scale
             lab.set_transform(mtf.translation_matrix(pos) @ np.diag([S, S, S, 1.0]))
 
 
@@ -358,12 +365,19 @@ def _finish(vis, m: Mechanism, motions: MotionSet, anim, mobile: set[int], paths
         legend_colors.append(None)
     for k, mo in enumerate(motions.motions):
         color = _MOTION_COLORS[k % len(_MOTION_COLORS)]
-        moving = ",".join(m.joints[j].name for j in mo.moving_joints())
+        mj = mo.moving_joints()
+        moving = (",".join(m.joints[j].name for j in mj) if len(mj) <= 12
+                  else f"{len(mj)} of {m.n} joints")
         legend_lines.append(f"{mo.label}{'' if mo.smooth is None else (' smooth' if mo.smooth else ' non-smooth')}"
                             f": moves {moving}")
         legend_colors.append(color)
     if not motions.motions:
         legend_lines.append("no candidate motion (isolated or not traceable)")
+        legend_colors.append(None)
+    for path in paths[_SHOWN:]:
+        vis[path].set_property("visible", False)
+    if len(paths) > _SHOWN:
+        legend_lines.append(f"motions after the first {_SHOWN} are hidden: tick them under Scene")
         legend_colors.append(None)
     if motions.motions:
         vis.set_animation(anim, play=True, repetitions=100000)

@@ -31,7 +31,8 @@ from ..errors import ModelError
 from ..mechanism import Mechanism
 from ..motions import (LoopClosure, TruncatedSystem, candidate_motions, half_branch_starts, trace)
 
-__all__ = ["Curve", "Section", "section_curves", "draw_section", "parse_vars", "plot_command"]
+__all__ = ["Curve", "Section", "section_curves", "draw_section", "draw_configurations", "parse_vars",
+           "plot_command"]
 
 _COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#bcbd22"]
 
@@ -192,6 +193,78 @@ def draw_section(section: Section, mech: Mechanism, out: str, title: str | None 
         fig.savefig(out)
     except OSError as exc:
         raise ModelError(f"--out {out}: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
+    return out
+
+
+def draw_configurations(mech: Mechanism, configurations: Sequence[np.ndarray], labels: Sequence[str],
+                        out: str, colors: Sequence[str] | None = None, title: str | None = None) -> str:
+    """Draw a planar linkage at several configurations side by side (like the seed's fig. DoubleWattConfigs).
+
+    Each panel shows the linkage at the reference ``q0`` in light grey and at
+    one configuration in colour (bars between the joints of each body, placed
+    by :func:`pinlocal.viz.geometry.body_placements`), in the plane orthogonal
+    to the common joint axis.
+
+    Raises
+    ------
+    UnsupportedError
+        For a linkage whose joint axes are not all parallel (not planar).
+    """
+    from ..errors import UnsupportedError
+    from .geometry import body_placements, joint_lines, linkage_geometry
+    ext = os.path.splitext(out)[1].lower()
+    if ext not in (".png", ".svg"):
+        raise ModelError(f"{out}: expected a .png or .svg file name")
+    m = mech.substituted() if mech.parameters else mech
+    geom = linkage_geometry(m)
+    if geom.normal is None:
+        raise UnsupportedError("draw_configurations: only planar linkages (all joint axes parallel)")
+    nrm = geom.normal
+    e1 = np.cross(nrm, [0.0, 1.0, 0.0]) if abs(nrm[1]) < 0.9 else np.cross(nrm, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    if abs(nrm[2]) > 0.9:
+        e1 = np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(nrm, e1)
+    import matplotlib
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    colors = list(colors) if colors is not None else _COLORS
+    k = len(configurations)
+    fig, axes = plt.subplots(1, k, figsize=(4.2 * k, 3.6), dpi=120, squeeze=False)
+    bars = joint_lines(geom)
+
+    def draw(ax, q, color, lw, z, names):
+        G = body_placements(geom, m, q)
+        pts = {}
+        for i, a, b in bars:
+            P = [G[i][:3, :3] @ geom.anchors[j] + G[i][:3, 3] for j in (a, b)]
+            ground = geom.bodies[i].ground      # the frame: thin, so the moving links stand out
+            ax.plot([P[0] @ e1, P[1] @ e1], [P[0] @ e2, P[1] @ e2], ":" if ground else "-",
+                    color="#777777" if ground else color, lw=0.8 if ground else lw, zorder=z,
+                    solid_capstyle="round")
+            pts[a], pts[b] = P[0], P[1]
+        for j, p in pts.items():
+            ax.plot([p @ e1], [p @ e2], "o", color=color, ms=3.5, zorder=z + 1)
+            if names:
+                ax.annotate(m.joints[j].name, (p @ e1, p @ e2), xytext=(3, 3), textcoords="offset points",
+                            fontsize=7)
+
+    q0 = m.configuration()
+    for ax, q, lab, col in zip(axes[0], configurations, labels, colors):
+        draw(ax, q0, "#bbbbbb", 3.0, 1, False)
+        draw(ax, np.asarray(q, dtype=float), col, 2.0, 3, True)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(lab, fontsize=8)
+        ax.axis("off")
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    try:
+        fig.savefig(out)
+    except OSError as exc:
+        raise ModelError(f"{out}: {exc.strerror or exc}") from None
     finally:
         plt.close(fig)
     return out
