@@ -109,6 +109,14 @@ class _Ops:
             return p.leading_coefficient()
         return float(p.homogeneous(0)[0]) if 0 in p.c else 0.0
 
+    def without_constant(self, p: Any) -> Any:
+        """``p`` minus its part of degree 0 in the joint variables."""
+        if self.exact:
+            n = self.n
+            terms = {m: c for m, c in p.to_dict().items() if sum(m[:n]) > 0}
+            return self.ctx.from_dict(terms) if terms else self._zero
+        return FPoly(p.m, {d: v for d, v in p.c.items() if d > 0})
+
     def degree_part(self, p: Any, d: int) -> Any:
         """Homogeneous part of degree ``d`` in the joint variables."""
         if self.exact:
