@@ -189,3 +189,27 @@ def test_docstring_examples():
     import pinlocal.io.pinocchio as mod
     result = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 0
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10**6))
+def test_rebased_triples_still_match_pinocchio(seed):
+    """Re-basing every spherical triple of a random tree at a random configuration (closed or not)
+    keeps the kinematics: check compares against Pinocchio through the new charts."""
+    from dataclasses import replace
+    from pinlocal.assembly import rebase_triple
+    model, cms = random_tree(seed, n=7, closures=2)
+    mech = from_pinocchio(model, cms)
+    rng = np.random.default_rng(seed)
+    m = replace(mech, q0=tuple(rng.uniform(-1.5, 1.5, mech.n)))
+    for g in m.robot.spherical_groups:
+        m = rebase_triple(m, g)
+        assert all(m.q0[i] == 0.0 for i in g)
+    res = check(m, samples=3, seed=seed)
+    assert res.ok, res.text()
+    # f_l' = T_A f_l T_A^-1 (conjugate of the original loop transform at the same physical configuration):
+    # the rotation angle of the loop error is unchanged
+    q_orig = m.robot.original_configuration(m.q0)
+    for l in range(m.gamma):
+        f_old, f_new = mech.loop_transform(l, q_orig), m.loop_transform(l)
+        assert np.trace(f_new[:3, :3]) == pytest.approx(np.trace(f_old[:3, :3]), abs=1e-9)
