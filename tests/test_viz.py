@@ -295,3 +295,24 @@ def test_draw_configurations_of_the_two_cusp_half_branches(tmp_path):
         assert np.linalg.norm(mo.q[-1]) == pytest.approx(0.24, rel=0.2)
     with pytest.raises(pinlocal.UnsupportedError):
         draw_configurations(_model("bennett"), [np.zeros(4)], ["x"], str(tmp_path / "b.png"))
+
+
+CORPUS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "..", "shared", "corpus",
+                      "example-parallel-robots", "5bar_linkage", "robot.urdf")
+
+
+@pytest.mark.skipif(not os.path.exists(CORPUS), reason="robot corpus not available")
+def test_robot_scene_uses_its_own_meshes():
+    from pinlocal.assembly import assemble
+    m = assemble(pinlocal.load(CORPUS))
+    assert m.robot is not None and len(m.robot.visual_model().geometryObjects) > 0
+    ms = candidate_motions(m, steps=3)
+    html = scene_html(m, motions=ms)
+    assert network_references(html) == []
+    cmds = _commands(html)
+    meshes = [c for c in cmds if c["type"] == "set_object" and "/pinlocal/linkage/visuals/" in c["path"]]
+    assert len(meshes) == len(m.robot.visual_model().geometryObjects)
+    anims = [c for c in cmds if c["type"] == "set_animation"]
+    assert anims and all("/visuals/" in a["path"] for a in anims[0]["animations"])
+    for mo in ms.motions:
+        assert np.max(mo.residuals) < 1e-9 and np.all(mo.q[0] == m.configuration())

@@ -138,7 +138,12 @@ def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[floa
         tr = trace(true, pred, steps=max_steps, step_size=h, inside=inside)
         curves.append(Curve("V", mo.label, tr.x, tr.residuals, tr.complete, mo.tangent))
     trunc = TruncatedSystem.from_mechanism(m, order, q)
-    for k, p in enumerate(half_branch_starts(trunc, h, max_points=16)):
+    starts = half_branch_starts(trunc, h, max_points=16)
+    if len(starts) > 16:
+        # a germ of dimension > 1 meets the sphere in a continuum, not in half-branches
+        starts = starts[:0]
+        note = (note + "; " if note else "") + f"V^{order} is not a curve here: not drawn"
+    for k, p in enumerate(starts):
         tr = trace(trunc, (lambda s, p=p: p * (s / h)), steps=max_steps, step_size=h, inside=inside)
         curves.append(Curve("V^nu", f"V^{order} half-branch {k + 1}", tr.x, tr.residuals, tr.complete,
                             p / np.linalg.norm(p)))
@@ -186,8 +191,10 @@ def draw_section(section: Section, mech: Mechanism, out: str, title: str | None 
     ax.set_ylabel(f"$x_{{{b + 1}}}$ (joint {names[b]})")
     ax.set_aspect("equal", adjustable="box")
     ax.grid(True, lw=0.3)
-    ax.set_title(title or f"{section.mechanism_name}\nprojection near $q_0$ (dotted: tangent rays)", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title or f"{section.mechanism_name}\nprojection near $q_0$ (dotted: tangent rays)"
+                 + (f"\n{section.note}" if section.note else ""), fontsize=9)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     try:
         fig.savefig(out)
@@ -283,6 +290,8 @@ def plot_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
     for c in sec.curves:
         print(f"{c.kind} {c.label}: {len(c.x) - 1} points, residual <= {float(np.max(c.residuals)):.1e}",
               file=sys.stderr)
+    if sec.note:
+        print(f"note: {sec.note}", file=sys.stderr)
     draw_section(sec, mech, args.out)
     print(args.out)
     return 0
