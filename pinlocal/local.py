@@ -26,8 +26,30 @@ Method (documented guarantees)
    degree ``<= order``; rational tangent data are handled exactly, the rest in
    floating point), each real half-branch of one equation checked against all
    others; equations with a non-vanishing linear part are eliminated first (any
-   ``d``).  A germ that the available order does not determine raises
+   ``d``); ``d >= 3`` without linear terms: an isolated point is certified when the
+   lowest-order forms have no common real zero on the unit sphere (numerical minimisation),
+   anything else raises.  A germ that the available order does not determine raises
    :class:`~pinlocal.errors.UnsupportedError` (the caller raises the order).
+
+What is guaranteed, and to which order
+--------------------------------------
+* ``x(u)`` and ``g(u)`` are the exact Taylor polynomials through degree ``order``
+  (exact models; floats: up to the reported tolerance).
+* ``d = 0``: isolated, exactly.  ``d = 1``: isolated iff some ``g`` has a non-zero term of
+  degree ``<= order`` (rigorous); if all vanish through ``order`` the germ is reported regular
+  (``V`` a smooth curve) -- this rests on the order, and :func:`pinlocal.analysis.analyze`
+  re-checks it numerically on the true ``V``.  Same for ``d >= 2`` with ``g`` vanishing.
+* ``d = 2`` with some ``g != 0``: the real half-branches of the chosen equation are exact
+  consequences of its terms of degree ``<= order`` (edges certified, multiplicities exact for
+  rational data, clustered with relative distance 1e-5 otherwise); membership in the other
+  equations is checked to the available precision (relative 1e-7), i.e. a branch that leaves
+  another equation only beyond degree ``order`` is not excluded.  Smooth = no fractional
+  Puiseux exponent.
+* Tangent-cone contact orders (``K^i``, :mod:`pinlocal.cones`): exact for a single
+  bifurcation equation, a certified lower bound (realised by an actual arc) otherwise.
+
+Series conventions: the kernel coordinates ``u = x[free]`` are joint displacements; exact
+series are ``fmpq_mpoly`` in ``u1..ud``; floating ones :class:`pinlocal.rings.FPoly`.
 """
 from __future__ import annotations
 
