@@ -439,7 +439,7 @@ def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: float | None = Non
     >>> s.strata, s.kinematic, s.equations["schur"], s.equations["seed"]
     ([(9, 0)], True, {9: 2}, {9: 486200})
     """
-    from .local import germ
+    from .local import reduce
     mech = reduction.mechanism
     tol = reduction.tol if tol is None else float(tol)
     r, d, K = reduction.rank, reduction.d, reduction.order
@@ -451,6 +451,25 @@ def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: float | None = Non
     if r >= max_rank:
         return StrataResult([], False, equations, {}, r, max_rank, K, tol,
                             ["rank J(q0) = d_max: the rank is locally constant (lower semicontinuity)"])
+    last: Exception | None = None
+    for extra in range(0, 5):
+        if extra:
+            reduction = reduce(mech, K + extra, q=reduction.q, tol=tol, previous=reduction)
+        try:
+            out = _strata_at(reduction, mech, r, d, max_rank, tol, equations, notes)
+        except UnsupportedError as exc:      # a germ not determined at this order: raise the order
+            last = exc
+            continue
+        if extra:
+            notes.append(f"germs of the strata determined at order {reduction.order} (asked: {K})")
+        return out
+    raise last if last else UnsupportedError("rank strata not determined")
+
+
+def _strata_at(reduction: Any, mech: Mechanism, r: int, d: int, max_rank: int, tol: float,
+               equations: dict, notes: list) -> "StrataResult":
+    from .local import germ
+    K = reduction.order
     atol = 0.0
     if not reduction.exact:
         s0 = float(np.max(np.abs(reduction.jacobian))) if reduction.jacobian.size else 1.0
