@@ -127,3 +127,23 @@ def test_check_exit_status(capsys):
     assert "OK" in capsys.readouterr().out
     assert main(["check", path, "--samples", "3", "--tol", "1e-300"]) == 1
     assert "FAILED" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("edit, needle", [
+    (lambda s: s.replace('<link name="tip"/>', '<link name="tip"/><link name="orphan"/>'), "Two root links"),
+    (lambda s: s.replace('<origin xyz="1 0 0"/>', '<origin xyz="1 0 0"/><mimic joint="j1"/>'), "mimics joint 'j1'"),
+    (lambda s: s.replace('<child link="b"/>', '<child link="nolink"/>'), "child link 'nolink'"),
+    (lambda s: s.replace("<robot", "<robbot").replace("</robot>", "</robbot>"), "not a URDF file"),
+    (lambda s: s[:40], "invalid XML"),
+])
+def test_urdf_parser_failures_are_one_line(tmp_path, capfd, edit, needle):
+    """Also what the C++ URDF parser prints on stderr is folded into the one line (capfd: file descriptors)."""
+    path = _write(tmp_path)
+    with open(path) as fh:
+        text = edit(fh.read())
+    with open(path, "w") as fh:
+        fh.write(text)
+    code = main(["expand", path, "--order", "1"])
+    err = [ln for ln in capfd.readouterr().err.splitlines() if ln.strip()]
+    assert code == 2 and len(err) == 1, err
+    assert needle in err[0] and "robot.urdf" in err[0]

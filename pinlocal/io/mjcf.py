@@ -19,6 +19,7 @@ import xml.etree.ElementTree as ET
 from ..errors import ModelError
 from ..mechanism import Mechanism
 from .pinocchio import _pin, from_pinocchio
+from .urdf import _quiet_stderr
 
 __all__ = ["load_mjcf"]
 
@@ -68,9 +69,11 @@ def load_mjcf(path: str | os.PathLike, closures: str | None = None) -> Mechanism
         raise ModelError(f"{path}: no such file")
     names = _precheck(path)
     try:
-        out = pin.buildModelAndLegacyConstraintsFromMJCF(path)
-    except (RuntimeError, ValueError) as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        with _quiet_stderr() as captured:
+            out = pin.buildModelAndLegacyConstraintsFromMJCF(path)
+    except Exception as exc:  # noqa: BLE001 - any parser failure is bad input
+        msg = (captured.text.strip().splitlines() or [""])[0].strip() or (
+            str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__)
         raise ModelError(f"{path}: cannot parse MJCF ({msg})") from None
     model, constraints = out[0], list(out[1])
     for i, cm in enumerate(constraints):

@@ -20,12 +20,16 @@ joints as revolute triples, the Pinocchio model kept on ``mechanism.robot``).
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
 from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ModelError, UnsupportedError
 from ..mechanism import Mechanism
 from .pinocchio import _pin, from_pinocchio
 
@@ -128,6 +132,57 @@ def _substituted(model, subs: dict[int, Any]):
     return new
 
 
+class _Captured:
+    text = ""
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Collect what C++ parsers (urdfdom) print on file descriptor 2 instead of showing it."""
+    cap = _Captured()
+    fd = 2                      # the C++ libraries write to the process's fd 2, whatever sys.stderr is
+    try:
+        sys.stderr.flush()
+        saved = os.dup(fd)
+    except (OSError, ValueError):
+        yield cap
+        return
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), fd)
+        try:
+            yield cap
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+            tmp.seek(0)
+            cap.text = tmp.read().decode("utf-8", "replace")
+
+
+def _precheck(path: str) -> None:
+    """Refuse, with one line naming the joint, what Pinocchio's URDF parser would accept silently or noisily."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ModelError(f"{path}: invalid XML ({exc})") from None
+    if root.tag != "robot":
+        raise ModelError(f"{path}: not a URDF file (root element <{root.tag}>, expected <robot>)")
+    links = {l.get("name") for l in root.findall("link")}
+    for j in root.findall("joint"):
+        name, jtype = j.get("name", "?"), j.get("type", "?")
+        if jtype in ("floating", "planar"):
+            raise ModelError(f"{path}: joint '{name}' has unsupported type {jtype} (not a lower pair)")
+        if jtype not in ("revolute", "continuous", "prismatic", "fixed"):
+            raise ModelError(f"{path}: joint '{name}' has unknown type '{jtype}'")
+        for tag in ("parent", "child"):
+            el = j.find(tag)
+            if el is None or el.get("link") not in links:
+                raise ModelError(f"{path}: joint '{name}': {tag} link "
+                                 f"'{None if el is None else el.get('link')}' is not a link of the file")
+        if j.find("mimic") is not None:
+            raise UnsupportedError(f"{path}: joint '{name}' mimics joint '{j.find('mimic').get('joint')}': coupled "
+                                   "joints are not independent lower pairs (remove <mimic> to treat it as one)")
+
+
 def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None) -> Mechanism:
     """Read a URDF and its closure YAML as a :class:`Mechanism` (SPEC 4.2).
 
@@ -153,11 +208,14 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
         raise ModelError(f"{path}: no such file")
     ypath = sidecar_path(path, os.fspath(closures) if closures is not None else None)
     spec = read_closure_yaml(ypath)
+    _precheck(path)
     try:
-        model0 = pin.buildModelFromUrdf(path)
-    except (RuntimeError, ValueError) as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ModelError(f"{path}: cannot parse URDF ({msg})") from None
+        with _quiet_stderr() as captured:
+            model0 = pin.buildModelFromUrdf(path)
+    except Exception as exc:  # noqa: BLE001 - any parser failure is bad input
+        detail = (captured.text.strip().splitlines() or [""])[0].strip() or str(exc).strip().splitlines()[0]
+        detail = detail[len("Error:"):].strip() if detail.startswith("Error:") else detail
+        raise ModelError(f"{path}: cannot parse URDF ({detail or type(exc).__name__})") from None
 
     # substitutions named in the YAML
     locked, subs = [], {}
