@@ -65,7 +65,8 @@ def _scale(mech: Mechanism) -> float:
 
 
 def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 1e-12, max_iter: int = 500,
-             rebase_spherical: bool = True, gimbal_threshold: float = 0.3) -> Mechanism:
+             rebase_spherical: bool = True, gimbal_threshold: float = 0.3,
+             hold: Sequence[str] = ()) -> Mechanism:
     """A closed configuration near ``q`` by damped least squares; returns the mechanism with ``q0`` set.
 
     Parameters
@@ -83,6 +84,9 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
         singularity at the result (see the module docstring).
     gimbal_threshold : float
         Smallest singular value of a triple's three unit axes below which it is re-based.
+    hold : sequence of str
+        Joints kept at their start values (e.g. the actuated joints
+        ``mech.actuated``: forward kinematics of a parallel robot).
 
     Returns
     -------
@@ -103,7 +107,14 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
     x = mech.configuration(q).copy()
     scale = _scale(mech)
     goal = tol * scale
+    free = np.ones(mech.n, dtype=bool)
+    for name in hold:
+        try:
+            free[mech.joint_index(name)] = False
+        except KeyError:
+            raise ModelError(f"{where}: hold: '{name}' is not a joint of the model") from None
     r, A = loop_residual(mech, x)
+    A[:, ~free] = 0.0
     cost = float(r @ r)
     lam = 1e-3
     it = 0
@@ -119,6 +130,7 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
             continue
         xn = x + step
         rn, An = loop_residual(mech, xn)
+        An[:, ~free] = 0.0
         cn = float(rn @ rn)
         if cn < cost:
             x, r, A, cost = xn, rn, An, cn
@@ -134,6 +146,7 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
         step = -np.linalg.lstsq(A, r, rcond=1e-12)[0]
         xn = x + step
         rn, An = loop_residual(mech, xn)
+        An[:, ~free] = 0.0
         if float(rn @ rn) >= cost:
             break
         x, r, A, cost = xn, rn, An, float(rn @ rn)
@@ -147,7 +160,7 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
     Y = mech.screw_array()
     rot = np.linalg.norm(Y[:, :3], axis=1) > 0
     hel = np.abs(np.einsum("ij,ij->i", Y[:, :3], Y[:, 3:])) > 1e-12
-    wrap = rot & ~hel
+    wrap = rot & ~hel & free
     x[wrap] = (x[wrap] + np.pi) % (2 * np.pi) - np.pi
     out = replace(mech, q0=tuple(float(v) for v in x))
     if rebase_spherical:

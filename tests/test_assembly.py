@@ -166,3 +166,15 @@ def test_at_a_gimbal_locked_configuration_is_re_based(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert doc["rank"] == 3 and doc["differential_dof"] == 1 and doc["local_dof"] == 1
     assert doc["type"] == "regular"
+
+
+def test_assemble_holding_the_actuated_joints():
+    """Forward kinematics of the RSSR: crank held at 0.3, the rest solved; checked in Pinocchio."""
+    m = pinlocal.load(os.path.join(MODELS, "rssr.urdf"))
+    start = np.zeros(m.n)
+    start[0] = 0.3
+    a = assemble(m, start, hold=m.actuated)
+    assert a.q0[0] == 0.3
+    assert a.closure_residual() < 1e-12 and _pin_closure_error(a) < 1e-12
+    with pytest.raises(pinlocal.ModelError, match="hold: 'nope'"):
+        assemble(m, start, hold=["nope"])
