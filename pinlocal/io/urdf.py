@@ -12,7 +12,10 @@ Gepetto example-parallel-robots models::
     joint_name: ['ball', ...]  # optional substitutions ...
     joint_type: ['SPHERICAL']  # ... SPHERICAL, UJOINT_XY (or any axis pair, CARDAN = XY), FIXED
 
-Frame names are Pinocchio frame names: links, joints, fixed joints.  The
+Joint order: Pinocchio's (depth first through the URDF tree); joint limits
+are ignored (the analysis is local); ``<mimic>`` joints are refused (coupled,
+not independent lower pairs).  A file ``<folder>/robot.urdf`` is named after
+its folder.  Frame names are Pinocchio frame names: links, joints, fixed joints.  The
 sidecar is ``closures=FILE`` or, by default, ``<stem>.yaml`` beside the URDF,
 else ``robot.yaml`` in the same folder.  Everything after parsing is
 :func:`pinlocal.io.pinocchio.from_pinocchio` (loops, screws, spherical
