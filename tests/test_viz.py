@@ -268,9 +268,10 @@ def test_cli_plot_and_show(tmp_path, capsys):
     assert "x99" in err and "f.pdf" in err and "Traceback" not in err
 
 
-def test_show_serves_the_scene_until_interrupted():
+def test_show_serves_the_scene_until_terminated_and_stops_its_server():
     proc = subprocess.Popen([sys.executable, "-m", "pinlocal.cli", "show", pinlocal.model_path("four_bar")],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    url = ""
     try:
         url = proc.stdout.readline().strip()
         assert url.startswith("http://127.0.0.1:")
@@ -278,7 +279,10 @@ def test_show_serves_the_scene_until_interrupted():
             assert resp.status == 200 and "MeshCat" in resp.read().decode("utf-8", "replace")
     finally:
         proc.terminate()
-        proc.wait(timeout=20)
+        assert proc.wait(timeout=20) == 0
+    # meshcat's server (a separate session) went down with it
+    with pytest.raises(OSError):
+        urllib.request.urlopen(url, timeout=5)
 
 
 def test_draw_configurations_of_the_two_cusp_half_branches(tmp_path):

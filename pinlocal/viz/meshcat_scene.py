@@ -34,6 +34,7 @@ from __future__ import annotations
 import contextlib
 import html as _html
 import re
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -468,9 +469,18 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
             print(text, file=sys.stderr)
         print(vis.url(), flush=True)
         print("serving the scene; press Ctrl-C to stop", file=sys.stderr, flush=True)
+        # meshcat's server runs in its own session: on SIGTERM as on Ctrl-C, leave through
+        # the context manager so that the server is stopped too
+        previous = signal.signal(signal.SIGTERM, _interrupt)
         try:
             while True:
                 time.sleep(3600)
         except KeyboardInterrupt:
             pass
+        finally:
+            signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _interrupt(signum, frame):  # pragma: no cover - runs in the serving process
+    raise KeyboardInterrupt
