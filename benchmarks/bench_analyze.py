@@ -134,8 +134,9 @@ def main(argv=None) -> int:
         name = os.path.splitext(os.path.basename(path))[0]
         m = pinlocal.load(path)
         reps = 1 if name == "stewart_gough" else 3
-        t_an = best_of(lambda: analyze(m), reps)
-        a = analyze(m)
+        t_an = best_of(lambda: analyze(m, with_strata=False), reps)
+        t_full = best_of(lambda: analyze(m), 1)
+        a = analyze(m, with_strata=False)
         k_red = 3 if a.differential_dof >= 3 else 4     # the order analyze itself uses for d >= 3
         t_red = best_of(lambda: L.reduce(m, k_red), reps)
         t_sym = None
@@ -143,22 +144,23 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             sympy_reduction(m, k_red)
             t_sym = time.perf_counter() - t0
-        rows.append((name, m.n, a.differential_dof, a.type, a.approximation_order, t_an, t_red, t_sym))
+        rows.append((name, m.n, a.differential_dof, a.type, a.approximation_order, t_an, t_red, t_sym, t_full))
         print(f"{name:22s} n={m.n:2d} d={a.differential_dof} {a.type:12s} nu={a.approximation_order:2d} "
-              f"analyze {t_an * 1e3:8.1f} ms  reduce(4) {t_red * 1e3:8.1f} ms  "
+              f"analyze {t_an * 1e3:8.1f} ms (+strata {t_full * 1e3:8.1f} ms)  reduce(4) {t_red * 1e3:8.1f} ms  "
               f"sympy reduce(4) {'-' if t_sym is None else '%.1f ms' % (t_sym * 1e3)}", flush=True)
     lines = ["## analyze (issue: local analysis)", "",
              f"`benchmarks/bench_analyze.py`, {platform.python_implementation()} {platform.python_version()}, "
              "one core; best of 3 after a warm-up (Stewart-Gough: 1 run).  *analyze*: every SPEC 5.2 field "
-             "except rank_strata, automatic order.  *reduce(4)*: the Lyapunov-Schmidt reduction alone at "
+             "except rank_strata, automatic order; *+strata*: the full `analyze` including "
+             "`pinlocal.strata.rank_strata` (one run).  *reduce(4)*: the Lyapunov-Schmidt reduction alone at "
              "order 4 (order 3 for d >= 3: Stewart-Gough) (python-flint series); *sympy*: the same reduction (same pivots, same chord iteration, "
              "same engine) with sympy series coefficients, one run.", "",
-             "| model | n | d | type | nu | analyze [ms] | reduce(4) [ms] | sympy reduce(4) [ms] | speed-up |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for name, n, d, typ, nu, ta, tr, ts in rows:
+             "| model | n | d | type | nu | analyze [ms] | +strata [ms] | reduce(4) [ms] | sympy reduce(4) [ms] | speed-up |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, n, d, typ, nu, ta, tr, ts, tf in rows:
         sp_s = "-" if ts is None else f"{ts * 1e3:.0f}"
         su = "-" if ts is None else f"{ts / tr:.0f}x"
-        lines.append(f"| {name} | {n} | {d} | {typ} | {nu} | {ta * 1e3:.1f} | {tr * 1e3:.1f} | {sp_s} | {su} |")
+        lines.append(f"| {name} | {n} | {d} | {typ} | {nu} | {ta * 1e3:.1f} | {tf * 1e3:.1f} | {tr * 1e3:.1f} | {sp_s} | {su} |")
     dw = [r for r in rows if r[0] == "double_watt"]
     if dw:
         lines += ["", f"Double-Watt fully analysed in {dw[0][5] * 1e3:.0f} ms (target < 500 ms); "

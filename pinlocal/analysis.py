@@ -197,7 +197,7 @@ def _confirm_regular(mech: Mechanism, red: Reduction, q: np.ndarray | None) -> b
 
 
 def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int | None = None,
-            tol: float | None = None) -> Analysis:
+            tol: float | None = None, *, with_strata: bool = True) -> Analysis:
     """Local analysis of ``V`` at ``q`` (SPEC 5.2).
 
     Parameters
@@ -209,6 +209,9 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         Fixed approximation order ``nu``; default: automatic (module docstring).
     tol : float, optional
         Relative tolerance of floating rank / zero decisions (default :data:`pinlocal.local.DEFAULT_TOL`).
+    with_strata : bool
+        Compute the rank strata (:func:`pinlocal.strata.rank_strata`, when available) and
+        decide the kinematic flag from them (default); ``False`` skips them.
 
     Returns
     -------
@@ -274,10 +277,12 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     strata: list = []
     wired = False
     kinematic: bool | None = True if cspace else None
-    try:
-        from .strata import rank_strata  # type: ignore[attr-defined]
-    except ImportError:
-        rank_strata = None
+    rank_strata = None
+    if with_strata:
+        try:
+            from .strata import rank_strata  # type: ignore[attr-defined]
+        except ImportError:
+            rank_strata = None
     if rank_strata is not None:
         sr = rank_strata(mech, red, tol=tol)
         strata = [(int(k), int(dim)) for k, dim in sr.strata]
