@@ -163,7 +163,8 @@ def main(argv=None) -> int:
         lines.append(f"| {name} | {n} | {d} | {typ} | {nu} | {ta * 1e3:.1f} | {tf * 1e3:.1f} | {tr * 1e3:.1f} | {sp_s} | {su} |")
     dw = [r for r in rows if r[0] == "double_watt"]
     if dw:
-        lines += ["", f"Double-Watt fully analysed in {dw[0][5] * 1e3:.0f} ms (target < 500 ms); "
+        lines += ["", "Measured while other jobs shared the two cores (load average about 4); repeated runs vary "
+                  "by up to a factor 2-3.  " + f"Double-Watt fully analysed in {dw[0][5] * 1e3:.0f} ms (target < 500 ms); "
                   + (f"reduction {dw[0][7] / dw[0][6]:.0f}x faster than the sympy baseline (target >= 20x)."
                      if dw[0][7] else "")]
     table = "\n".join(lines)
