@@ -218,3 +218,12 @@ def test_cli_at_not_closed_exits_2():
     p = _cli("analyze", pinlocal.model_path("four_bar"), "--at", "0.1,0,0,0")
     assert p.returncode == 2
     assert "does not close" in p.stderr and "Traceback" not in p.stderr
+
+
+@pytest.mark.parametrize("script,word", [("four_bar.py", "bifurcation"), ("double_watt.py", "cusp")])
+def test_examples_run(script, word):
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    p = subprocess.run([sys.executable, os.path.join(root, "examples", script)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert f"type: {word}" in p.stdout
