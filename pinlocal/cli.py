@@ -201,6 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("show", help="meshcat scene of the configuration and its candidate motions")
     _common(p, json_flag=False)
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained static page instead of serving")
+    p.add_argument("--steps", type=int, default=None, metavar="K",
+                   help="points traced along each candidate motion (default 30)")
+    p.add_argument("--step", type=float, default=None, metavar="H",
+                   help="distance between traced points in joint space (default 0.025)")
     p.add_argument("--order", type=int, default=None)
     p.add_argument("--at", metavar="Q")
     p.add_argument("--assemble", action="store_true")

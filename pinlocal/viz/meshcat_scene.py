@@ -280,6 +280,20 @@ def _robot_scene(vis, robot, vm, q0: np.ndarray, motions: MotionSet, anim) -> No
                     frame[ghost.getViewerNodeName(obj, pin.GeometryType.VISUAL)].set_transform(T)
 
 
+def _robot_labels(vis, m: Mechanism, q0: np.ndarray, mobile: set[int]) -> None:
+    """Joint names (``*``: in supp ker J) at the joints' places at q0, from the screws."""
+    _, _, mtf = _meshcat()
+    geom = linkage_geometry(m)
+    G = body_placements(geom, m, q0)
+    _, S = _sizes(geom)
+    for j, joint in enumerate(m.joints):
+        a = geom.joint_bodies[j][0]
+        p = G[a][:3, :3] @ geom.anchors[j] + G[a][:3, 3]
+        node = vis[f"pinlocal/labels/{joint.name}"]
+        node.set_object(_text_sprite(joint.name + ("*" if j in mobile else ""), 28))
+        node.set_transform(mtf.translation_matrix(p) @ np.diag([S, S, S, 1.0]))
+
+
 def _robot_camera(vis, robot, vm, q0: np.ndarray) -> None:
     import pinocchio as pin
     data = robot.model.createData()
@@ -328,6 +342,7 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
     if robot is not None:
         _robot_camera(vis, robot[0], robot[1], q0)
         _robot_scene(vis, robot[0], robot[1], q0, motions, anim)
+        _robot_labels(vis, m, q0, mobile)
         return _finish(vis, m, motions, anim, mobile,
                        [f"pinlocal/motions/{mo.label.replace(' ', '_')}" for mo in motions.motions])
     geom = linkage_geometry(m)
@@ -448,8 +463,13 @@ def scene_html(mech: Mechanism, q: Sequence[float] | None = None, motions: Motio
 
 
 def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
-    """``pinlocal show MODEL [--html OUT.html] [--order N] [--at Q] [--assemble]``."""
-    motions = candidate_motions(mech, q, order=getattr(args, "order", None), tol=getattr(args, "tol", None))
+    """``pinlocal show MODEL [--html OUT.html] [--order N] [--steps K] [--step H] [--at Q] [--assemble]``."""
+    steps = getattr(args, "steps", None) or 30
+    step = getattr(args, "step", None) or 0.025
+    if steps < 1 or not step > 0:
+        raise ModelError(f"{args.model}: --steps must be >= 1 and --step > 0")
+    motions = candidate_motions(mech, q, order=getattr(args, "order", None), tol=getattr(args, "tol", None),
+                                steps=steps, step_size=step)
     for mo in motions.motions:
         worst = float(np.max(mo.residuals))
         print(f"{mo.label}: {len(mo.q) - 1} steps, closure residual <= {worst:.1e}"
