@@ -14,8 +14,12 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import tomllib
 import urllib.request
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
 
 import numpy as np
 import pytest
