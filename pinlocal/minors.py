@@ -21,6 +21,12 @@ On the seed's 4-bar the two coincide (the terms that differ vanish there),
 which is why its printed lists are reproduced either way.  ``coefficient="seed"``
 evaluates the printed formula for comparison.
 
+The seed's 4-bar lists ("Analysis of L_i"), with the mirrored screws of SPEC 2: they are the
+3-minors (the text says "2-minors") of the three rows ``w_z, v_x, v_y`` that are not identically
+zero, one per column triple.  ``d m`` matches exactly and in the printed order (column triples
+123, 124, 134, 234); ``d^3 m`` matches exactly as a set, the printed list giving the last two
+(triples 134 and 234) in the other order; ``d^2 m = 0``.  Tests: tests/test_minors.py.
+
 Structural zeros (never formed).  For loop ``l`` every column of ``J_l(q)`` and
 every differential of it lies in the screw algebra ``A_l`` of the loop (the
 Lie closure of its joint screws; ``Ad_{exp}`` preserves it).  Hence a minor
