@@ -186,3 +186,43 @@ def test_analyze_reports_strata():
     doc = analysis_json(analyze(_load("double_watt")))
     assert doc["rank_strata"] == [{"k": 9, "local_dimension": 0}]
     assert doc["singularity"]["kinematic"] is True
+
+
+DOUBLE_PARALLELOGRAM = """
+name = "Double parallelogram folded flat"
+description = "three equal parallel cranks O_i P_i = (1, 0); O = (0,0), (2,0), (5,0); hand-derived"
+""" + "".join(f"""
+[[joint]]
+name = "{nm}"
+axis = [0, 0, 1]
+point = [{x}, 0, 0]
+bodies = ["{a}", "{b}"]
+""" for nm, x, a, b in [("O1", 0, "ground", "crank1"), ("P1", 1, "crank1", "coupler"),
+                        ("P2", 3, "coupler", "crank2"), ("O2", 2, "crank2", "ground"),
+                        ("P3", 6, "coupler", "crank3"), ("O3", 5, "crank3", "ground")])
+
+
+def test_kinematic_singularity_at_a_regular_point_double_parallelogram(tmp_path):
+    # Hand-derived: the coupler translates on a circle (parallelogram motion, theta the crank angle);
+    # the third crank is redundant, so rank J = 6 - 1 = 5 along the motion, but in the flat
+    # configuration all six joints lie on one line: each planar loop has rank 2, rank J = 4.
+    # The anti-parallelogram motion of one loop is blocked by the other crank: V is one smooth curve.
+    p = tmp_path / "double_parallelogram.toml"
+    p.write_text(DOUBLE_PARALLELOGRAM)
+    m = pinlocal.load(str(p))
+    red = reduce(m, 4)
+    s = rank_strata(m, red)
+    assert (s.rank, s.max_rank) == (4, 6)
+    assert s.strata == [(5, 0), (6, 1)]      # rank 4 only at q0, rank < 6 on all of V
+    assert s.kinematic is True
+    from pinlocal.analysis import analyze
+    a = analyze(m)
+    assert a.type == "regular" and a.singularity == {"constraint": True, "kinematic": True, "cspace": False}
+    # the parallelogram motion in joint space is linear in theta (relative angles +-theta)
+    t = np.array(a.branches[0].tangent)
+    v = t / np.max(np.abs(t))
+    assert np.allclose(np.abs(v), 1.0)
+    for theta in (0.1, 0.4, -0.3):
+        assert m.closure_residual(theta * v) < 1e-12
+        assert _numeric_rank(m.jacobian(theta * v)) == 5
+    assert _numeric_rank(m.jacobian()) == 4
