@@ -50,7 +50,23 @@ def timed(fn, repeat: int = 3):
     return out, cold, best
 
 
+DOUBLE_PARALLELOGRAM = "".join(f"""
+[[joint]]
+name = "{nm}"
+axis = [0, 0, 1]
+point = [{x}, 0, 0]
+bodies = ["{a}", "{b}"]
+""" for nm, x, a, b in [("O1", 0, "ground", "crank1"), ("P1", 1, "crank1", "coupler"),
+                        ("P2", 3, "coupler", "crank2"), ("O2", 2, "crank2", "ground"),
+                        ("P3", 6, "coupler", "crank3"), ("O3", 5, "crank3", "ground")])
+
+
 def load(name):
+    if name == "double_parallelogram":      # flat double parallelogram (tests/test_strata.py)
+        import tempfile
+        with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
+            f.write('name = "Double parallelogram folded flat"\n' + DOUBLE_PARALLELOGRAM)
+        return pinlocal.load(f.name)
     m = pinlocal.load(pinlocal.model_path(name))
     return m.substituted() if m.parameters else m
 
@@ -89,7 +105,7 @@ def run() -> list[str]:
                  "Schur (k-r)-minors | Schur: order, dim, time | reduce time | kinematic |")
     lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, nu, K in [("four_bar", 3, 4), ("parallelogram_flat", 3, 4), ("flat_triangle", 3, 4),
-                        ("bennett", 3, 4), ("double_watt", 2, 4)]:
+                        ("bennett", 3, 4), ("double_parallelogram", 3, 4), ("double_watt", 2, 4)]:
         m = load(name)
         red, rc, rb = timed(lambda: reduce(m, K))
         s, sc, sb = timed(lambda: rank_strata(m, red))
