@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 import re
+import textwrap
 import sys
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -129,7 +130,9 @@ def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[floa
         return max(abs(x[a]), abs(x[b])) <= window and float(np.linalg.norm(x)) <= 6 * window
 
     curves: list[Curve] = []
-    ms = candidate_motions(m, q, order=order, tol=tol, steps=0, step_size=h)
+    # V's half-branches come from the analysis at the order it needs (the plotted
+    # V^order may be too low to separate them, e.g. the double-Watt at order 2)
+    ms = candidate_motions(m, q, order=None, tol=tol, steps=0, step_size=h)
     true = LoopClosure.at(m, q)
     note = ms.note
     for mo in ms.motions:
@@ -192,7 +195,7 @@ def draw_section(section: Section, mech: Mechanism, out: str, title: str | None 
     ax.set_aspect("equal", adjustable="box")
     ax.grid(True, lw=0.3)
     ax.set_title(title or f"{section.mechanism_name}\nprojection near $q_0$ (dotted: tangent rays)"
-                 + (f"\n{section.note}" if section.note else ""), fontsize=9)
+                 + ("\n" + textwrap.fill(section.note, 80) if section.note else ""), fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
