@@ -48,7 +48,7 @@ import numpy as np
 
 from .errors import UnsupportedError
 from .mechanism import Mechanism
-from .minors import (DEFAULT_TOL, JacobianSeries, _Ops, det_c, jacobian_series, minor_differentials,
+from .minors import (DEFAULT_TOL, JacobianSeries, _Ops, jacobian_series, minor_differentials,
                      seed_minor_count, structure)
 from .rings import FPoly
 

@@ -12,7 +12,6 @@ from itertools import combinations
 from math import comb, factorial
 
 import numpy as np
-import pytest
 import sympy as sp
 from hypothesis import given, settings, strategies as st
 
