@@ -167,3 +167,24 @@ def test_three_unknowns_isolated_certificate():
 def test_three_unknowns_undecided_raises():
     with pytest.raises(UnsupportedError):
         germ([{(2, 0, 0): 1, (0, 2, 0): -1}], 3, 5, exact=True)     # a real cone x^2 = y^2 in R^3
+
+
+def test_three_unknowns_smooth_curves():
+    # x^2 = y^2 = z^2: the four lines (+-1, +-1, 1) through 0 (hand-derived), each smooth
+    g = germ([{(2, 0, 0): 1, (0, 2, 0): -1}, {(0, 0, 2): 1, (2, 0, 0): -1}], 3, 6, exact=True)
+    assert (g.type, g.local_dimension, len(g.half_branches)) == ("bifurcation", 1, 8)
+    r = 1 / np.sqrt(3)
+    assert all(np.allclose(np.abs(h.tangent), r) for h in g.half_branches)
+    # xy = xz = y^2 + z^2 = 0 is exactly the x axis: one smooth curve
+    g = germ([{(1, 1, 0): 1}, {(1, 0, 1): 1}, {(0, 2, 0): 1, (0, 0, 2): 1}], 3, 6, exact=True)
+    assert g.type == "regular" and _rays(g) == [(-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)]
+    # ... and adding x^4 to the last equation leaves only the origin (contact 4 along the x axis)
+    g = germ([{(1, 1, 0): 1}, {(1, 0, 1): 1}, {(0, 2, 0): 1, (0, 0, 2): 1, (4, 0, 0): 1}], 3, 6, exact=True)
+    assert (g.type, g.cone_order) == ("isolated", 4)
+    # a perturbed version of the four lines: points of the series satisfy the equations
+    eqs = [{(2, 0, 0): 1, (0, 2, 0): -1, (0, 0, 3): 1}, {(0, 0, 2): 1, (2, 0, 0): -1, (1, 1, 1): 1}]
+    g = germ(eqs, 3, 8, exact=True)
+    assert g.type == "bifurcation" and len(g.half_branches) == 8
+    for h in g.half_branches:
+        x, y, z = h.point(1e-2)
+        assert abs(x * x - y * y + z ** 3) < 1e-16 and abs(z * z - x * x + x * y * z) < 1e-16
