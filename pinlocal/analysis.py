@@ -15,9 +15,10 @@
   :func:`pinlocal.strata.rank_strata` when that module is present; otherwise ``True`` when
   c-space singular, as the seed proves, and ``None`` = undecided).
 
-The approximation order ``nu`` is raised automatically (4, 5, 6, 8, 12, 16) until two
-consecutive orders give the same determined answer; ``approximation_order`` is the first of
-the two.  ``V^nu`` itself (eq. Vk) is available as a polynomial system, :func:`approximation`.
+The approximation order ``nu`` is raised automatically (4, 5, 6, 8, 12, 16; for ``d >= 3``
+3, 5, 6) until two consecutive orders give the same determined answer; ``approximation_order``
+is the first of the two.  For ``d >= 3`` bifurcation equations vanishing through order 3 are
+accepted at once (regular, then confirmed numerically on the true ``V``).  ``V^nu`` itself (eq. Vk) is available as a polynomial system, :func:`approximation`.
 """
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ __all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "m
            "screw_algebra_bound", "LocalSystem", "approximation"]
 
 _SCHEDULE_2D = (4, 5, 6, 8, 12, 16)
-_SCHEDULE_HIGH = (3,)
+_SCHEDULE_HIGH = (3, 5, 6)     # d >= 3: stop at 3 when the bifurcation equations vanish (regular)
 
 
 @dataclass(frozen=True)
@@ -248,8 +249,9 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
             result = prev
             break
         prev = (red, gm)
-        if len(schedule) == 1:
+        if len(schedule) == 1 or (red.d >= 3 and gm.min_order is None and order is None):
             result = prev
+            break
     if result is None:
         if prev is None:
             raise last_err if last_err else UnsupportedError("no order determined the germ")
