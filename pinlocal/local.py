@@ -1456,6 +1456,20 @@ def _germ2(eqs: list[dict], order: int, exact: bool, tol: float, m_min: int) -> 
             return _germ2_with(eqs, k, order, exact, tol, m_min)
         except _Undetermined as exc:
             reasons.append(str(exc))
+    if len(eqs) > 1:
+        # a generic combination of all equations may be reduced where each one is not
+        for lam in ([1, 2, 3, 5, 7, 11, 13, 17], [1, -3, 4, -7, 9, -2, 5, 8]):
+            combo: dict = {}
+            for e, c in zip(eqs, lam * (len(eqs) // len(lam) + 1)):
+                for mm, v in e.items():
+                    combo[mm] = combo.get(mm, 0) + v * c
+            combo = {mm: v for mm, v in combo.items() if v != 0}
+            if not combo:
+                continue
+            try:
+                return _germ2_with(eqs + [combo], len(eqs), order, exact, tol, m_min)
+            except _Undetermined as exc:
+                reasons.append(str(exc))
     raise UnsupportedError("germ not determined at order %d: %s" % (order, reasons[0] if reasons else "?"))
 
 

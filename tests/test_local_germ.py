@@ -188,3 +188,12 @@ def test_three_unknowns_smooth_curves():
     for h in g.half_branches:
         x, y, z = h.point(1e-2)
         assert abs(x * x - y * y + z ** 3) < 1e-16 and abs(z * z - x * x + x * y * z) < 1e-16
+
+
+def test_double_lines_resolved_by_a_combination():
+    # y^2 = 0 and x^2 = 0: each alone is an undetermined double line, together only the origin
+    g = germ([{(0, 2): 1}, {(2, 0): 1}], 2, 6, exact=True)
+    assert (g.type, g.local_dimension) == ("isolated", 0)
+    # y^2 = 0 and x y = 0: the x axis
+    g = germ([{(0, 2): 1}, {(1, 1): 1}], 2, 6, exact=True)
+    assert g.type == "regular" and _rays(g) == [(-1.0, 0.0), (1.0, 0.0)]
