@@ -163,14 +163,60 @@ def monomials(m: int, d: int) -> np.ndarray:
 
 
 @lru_cache(maxsize=None)
+def _binomial_table(top: int, d: int) -> np.ndarray:
+    """``T[v, j] = C(v, j + 1)`` for ``v < top``, ``j < d`` (int64)."""
+    t = np.zeros((max(top, 1), max(d, 1)), dtype=np.int64)
+    for v in range(top):
+        for j in range(d):
+            t[v, j] = comb(v, j + 1)
+    return t
+
+
+def _colex_rank(idx: np.ndarray, m: int) -> np.ndarray:
+    """Colexicographic rank of multisets given as row-sorted index arrays ``(N, d)``.
+
+    A multiset ``i_1 <= ... <= i_d`` of ``{0..m-1}`` is the set ``c_j = i_j + j``;
+    its colex rank is ``sum_j C(c_j, j + 1)`` (combinatorial number system), exact
+    in int64 for every size used here, whatever ``m``.
+    """
+    d = idx.shape[1]
+    if d == 0:
+        return np.zeros(len(idx), dtype=np.int64)
+    c = idx.astype(np.int64) + np.arange(d, dtype=np.int64)
+    T = _binomial_table(m + d, d)
+    return T[c, np.arange(d)].sum(axis=1)
+
+
+@lru_cache(maxsize=None)
+def _sorted_indices(m: int, d: int) -> np.ndarray:
+    """The monomials of :func:`monomials` as sorted variable-index rows, shape ``(N, d)``."""
+    if d == 0:
+        return np.zeros((1, 0), dtype=np.int64)
+    return np.array(list(combinations_with_replacement(range(m), d)), dtype=np.int64).reshape(-1, d)
+
+
+@lru_cache(maxsize=None)
+def _colex_position(m: int, d: int) -> np.ndarray:
+    """``pos[r]`` = index in :func:`monomials` order of the monomial of colex rank ``r``."""
+    ranks = _colex_rank(_sorted_indices(m, d), m)
+    pos = np.empty(len(ranks), dtype=np.int64)
+    pos[ranks] = np.arange(len(ranks), dtype=np.int64)
+    return pos
+
+
+def _fits_int64(m: int, d: int) -> bool:
+    """Base-(d+1) codes of exponent vectors in m variables fit in int64."""
+    return m * np.log2(d + 1) < 62
+
+
+@lru_cache(maxsize=None)
 def _index_lookup(m: int, d: int):
     """A function mapping exponent arrays ``(N, m)`` of degree ``d`` to monomial indices."""
-    mons = monomials(m, d)
-    base = d + 1
     if m == 0:
         return lambda e: np.zeros(len(e), dtype=np.int64)
-    if m * np.log2(base) < 62:
-        weights = base ** np.arange(m, dtype=np.int64)
+    if _fits_int64(m, d):
+        mons = monomials(m, d)
+        weights = (d + 1) ** np.arange(m, dtype=np.int64)
         codes = mons.astype(np.int64) @ weights
         order = np.argsort(codes)
         sorted_codes = codes[order]
@@ -178,19 +224,38 @@ def _index_lookup(m: int, d: int):
         def lookup(e: np.ndarray) -> np.ndarray:
             return order[np.searchsorted(sorted_codes, e.astype(np.int64) @ weights)]
         return lookup
-    table = {tuple(row): k for k, row in enumerate(mons.tolist())}
+    pos = _colex_position(m, d)
 
-    def lookup_dict(e: np.ndarray) -> np.ndarray:
-        return np.fromiter((table[tuple(row)] for row in e.tolist()), dtype=np.int64, count=len(e))
-    return lookup_dict
+    def lookup_colex(e: np.ndarray) -> np.ndarray:
+        # exponent rows -> sorted index rows (np.repeat keeps the variable order), then colex rank
+        e = np.asarray(e, dtype=np.int64)
+        idx = np.repeat(np.tile(np.arange(m), len(e)), e.ravel()).reshape(len(e), d)
+        return pos[_colex_rank(idx, m)]
+    return lookup_colex
 
 
 @lru_cache(maxsize=None)
 def _product_index(m: int, a: int, b: int) -> np.ndarray:
-    """Index of ``mon_a[i] * mon_b[j]`` among the degree ``a+b`` monomials, shape ``(N_a * N_b,)``."""
-    ea, eb = monomials(m, a), monomials(m, b)
-    e = (ea[:, None, :] + eb[None, :, :]).reshape(-1, m)
-    return _index_lookup(m, a + b)(e)
+    """Index of ``mon_a[i] * mon_b[j]`` among the degree ``a+b`` monomials, shape ``(N_a * N_b,)``.
+
+    Without forming the ``(N_a N_b, m)`` exponent array: base-``(a+b+1)`` codes are additive
+    (``code(e + f) = code(e) + code(f)``) when they fit in int64; otherwise the two sorted
+    index rows are merged and ranked in colex order.
+    """
+    d = a + b
+    if _fits_int64(m, d):
+        weights = (d + 1) ** np.arange(m, dtype=np.int64)
+        ca = monomials(m, a).astype(np.int64) @ weights
+        cb = monomials(m, b).astype(np.int64) @ weights
+        mons = monomials(m, d)
+        codes = mons.astype(np.int64) @ weights
+        order = np.argsort(codes)
+        return order[np.searchsorted(codes[order], (ca[:, None] + cb[None, :]).ravel())]
+    ia, ib = _sorted_indices(m, a), _sorted_indices(m, b)
+    na, nb = len(ia), len(ib)
+    merged = np.concatenate([np.repeat(ia, nb, axis=0), np.tile(ib, (na, 1))], axis=1)
+    merged.sort(axis=1)
+    return _colex_position(m, d)[_colex_rank(merged, m)]
 
 
 class FPoly:
