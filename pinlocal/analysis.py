@@ -343,6 +343,7 @@ def analysis_text(a: Analysis) -> str:
             parts.append(linear_forms_text(ex) if ex is not None else "span" + _vec(v))
         cone_s = " ∪ ".join(parts)
     out.append(f"kinematic tangent cone C^K V = {cone_s}; K^i stable from i = {c.order}, dimension {c.dimension}")
+    out.append("  dim K^i: " + ", ".join(f"K^{i} {'?' if dim is None else dim}" for i, dim in c.sequence))
     desc = {"isolated": "q0 is an isolated point of V: the linkage cannot move (rigid)",
             "regular": "V is a smooth manifold at q0",
             "bifurcation": "two or more smooth motion branches cross at q0",
