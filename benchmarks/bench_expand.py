@@ -16,8 +16,8 @@ Methods, all side by side in one run, each on the same signed screws:
                    closed-form exponentials, symbolic in x (d^k f only).
 
 Each (case, method, order) runs in a fresh subprocess on one core
-(``OMP_NUM_THREADS=1`` etc.): time is the best of repeated runs (repeats while the total stays
-under 1 s), peak memory is the growth of ``ru_maxrss`` during the first run (it sees flint's and
+(``OMP_NUM_THREADS=1`` etc.): time is the CPU time (``time.process_time``) of the first call in
+that process, caches cold (the warm best of repeats is kept in the JSON), peak memory is the growth of ``ru_maxrss`` during the first run (it sees flint's and
 numpy's allocations, which tracemalloc does not).  A method whose previous order took longer
 than ``--budget`` seconds (or timed out) is not run at the higher orders.
 
@@ -108,18 +108,19 @@ def worker(case: str, method: str, order: int) -> dict:
     mech = build_case(case)
     if method == "size":
         return {"coefficients": output_size(mech, order)}
+    # CPU time of this process (the machine is shared: wall time would measure the neighbours)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     run_method(mech, method, order)
-    first = time.perf_counter() - t0
+    first = time.process_time() - t0
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     best, total, reps = first, first, 1
     while total < 1.0 and reps < 50:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         run_method(mech, method, order)
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         best, total, reps = min(best, dt), total + dt, reps + 1
-    return {"time": best, "repeats": reps, "peak_mb": max(rss1 - rss0, 0) / 1024.0}
+    return {"time": first, "warm": best, "repeats": reps, "peak_mb": max(rss1 - rss0, 0) / 1024.0}
 
 
 def run_in_subprocess(case: str, method: str, order: int, timeout: float) -> dict:
@@ -131,13 +132,16 @@ def run_in_subprocess(case: str, method: str, order: int, timeout: float) -> dic
     except subprocess.TimeoutExpired:
         return {"timeout": timeout}
     if r.returncode != 0:
-        return {"error": (r.stderr.strip().splitlines() or ["?"])[-1]}
+        last = (r.stderr.strip().splitlines() or [f"exit status {r.returncode}"])[-1]
+        if "MemoryError" in r.stderr or r.returncode < 0 or not r.stderr.strip():
+            last = f"out of memory or killed (limit {MEMORY_LIMIT / 1024**3:.0f} GB address space; {last})"
+        return {"error": last}
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 # ------------------------------------------------------------------ driver
 
-PLAN_FULL = [("double_watt", list(range(2, 9))), ("spatial30", [2, 3, 4, 5, 6]), ("stewart_gough", [2, 3, 4])]
+PLAN_FULL = [("double_watt", list(range(2, 9))), ("spatial30", [2, 3, 4, 5]), ("stewart_gough", [2, 3, 4])]
 PLAN_QUICK = [("double_watt", [2, 3, 4]), ("spatial30", [2, 3]), ("stewart_gough", [2])]
 
 
@@ -225,6 +229,56 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def _find(rows, case, K):
+    return next((r for r in rows if r["case"] == case and r["order"] == K), None)
+
+
+def summary(rows: list[dict]) -> str:
+    """Targets of the issue, and growth of time against output size (from the measured rows)."""
+    out = ["\n### Targets (issue 2)\n"]
+    r = _find(rows, "double_watt", 4)
+    if r and "time" in r["engine exact"]:
+        sy = r["sympy"]
+        ratio = sy["time"] / r["engine exact"]["time"] if "time" in sy else None
+        out.append(f"- double-Watt, order 4: sympy brute force / engine exact = "
+                   f"{f'{ratio:.0f}x' if ratio else _cell(sy)} (target >= 100x): "
+                   f"{'met' if ratio and ratio >= 100 else 'NOT met'}.")
+    r = _find(rows, "stewart_gough", 4)
+    if r:
+        ee, ef = r["engine exact"], r["engine float"]
+        ok_e = "time" in ee and ee["time"] < 10
+        ok_f = "time" in ef and ef["time"] < 1
+        out.append(f"- Stewart-Gough-like, order 4: exact {_cell(ee)} (target < 10 s): {'met' if ok_e else 'NOT met'}; "
+                   f"floating {_cell(ef)} (target < 1 s): {'met' if ok_f else 'NOT met'}.")
+    out.append("\n### Growth with the order\n")
+    for case, _ in PLAN_FULL:
+        rs = [r for r in rows if r["case"] == case and "time" in r["engine exact"] and r.get("coefficients")]
+        if len(rs) < 2:
+            continue
+        def steps(get):
+            vals = [get(r) for r in rs]
+            if any(v is None for v in vals):
+                return "-"
+            return ", ".join(f"{vals[i + 1] / vals[i]:.1f}x" for i in range(len(vals) - 1))
+        t = lambda m: (lambda r: r[m]["time"] if "time" in r[m] else None)   # noqa: E731
+        out.append(f"- {CASE_TITLES[case]}, K = {rs[0]['order']}..{rs[-1]['order']}, per order step: output "
+                   f"{steps(lambda r: r['coefficients'])}; engine exact {steps(t('engine exact'))}; "
+                   f"engine float {steps(t('engine float'))}; formula float {steps(t('formula float'))}.")
+    out.append(
+        "\nWhy: the recursion (dSk, dkf, dkfinv) multiplies whole homogeneous polynomials of degrees r and k - r "
+        "(bracket of a prefix sum with d^(k-1-r) S_i; d^i f times d^(k-i) f^-1), so its cost grows like the "
+        "product of the operand sizes, about C(m+r-1, r) C(m+k-r-1, k-r) for a loop of m joints, while the "
+        "output grows like C(m+K-1, K); on the 30-joint loop the time per output coefficient therefore rises "
+        "with K.  Against sympy brute force and against the same explicit formulas in exact flint arithmetic "
+        "the engine's lead grows with the order and the size of the model (ratio columns).  In floating point the explicit "
+        "product of exponential series (one 4x4 product per monomial, work proportional to the output) is "
+        "about as fast as the engine on these cases: the recursion's advantage is exactness with parameters, "
+        "the screw differentials d^k S_i it yields on the way (needed by the minors, eq. dm), and one code "
+        "path for all rings.  Small models are dominated by fixed costs (closure check, constant conversion: "
+        "a few ms).  Memory is dominated by the stored d^k S_i and prefix sums.")
+    return "\n".join(out)
+
+
 def write_docs(text: str) -> None:
     path = os.path.join(ROOT, "docs", "benchmarks.md")
     with open(path) as fh:
@@ -241,6 +295,7 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=60.0, help="skip higher orders of a method slower than this (s)")
     ap.add_argument("--timeout", type=float, default=300.0, help="per-run timeout of the baselines (s)")
     ap.add_argument("--no-docs", action="store_true", help="do not rewrite docs/benchmarks.md")
+    ap.add_argument("--from-json", metavar="FILE", help="only render FILE (results of an earlier run) into the docs")
     ap.add_argument("--worker", nargs=3, metavar=("CASE", "METHOD", "ORDER"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -248,20 +303,24 @@ def main(argv=None) -> int:
         print(json.dumps(worker(case, method, int(order))))
         return 0
     plan = PLAN_QUICK if args.quick else PLAN_FULL
-    rows = run_plan(plan, args.budget, args.timeout, engine_timeout=max(args.timeout, 600.0),
-                    log=lambda s: print(s, file=sys.stderr, flush=True))
-    with open(os.path.join(HERE, "results_expand.json"), "w") as fh:
-        json.dump(rows, fh, indent=1)
+    if args.from_json:
+        with open(args.from_json) as fh:
+            rows = json.load(fh)
+    else:
+        rows = run_plan(plan, args.budget, args.timeout, engine_timeout=max(args.timeout, 600.0),
+                        log=lambda s: print(s, file=sys.stderr, flush=True))
+        with open(os.path.join(HERE, "results_expand.json"), "w") as fh:
+            json.dump(rows, fh, indent=1)
     import flint
     import numpy
     import sympy
     head = (f"Run: `python benchmarks/bench_expand.py` ({time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
             f"Python {platform.python_version()}, python-flint {flint.__version__}, numpy {numpy.__version__}, "
-            f"sympy {sympy.__version__}; one core, each cell a fresh process, best of repeats).  "
+            f"sympy {sympy.__version__}; one core, each cell a fresh process; CPU time of the first call, caches cold).  "
             "Times are for the whole model (all loops), from the signed screws to d^k f, k <= K.  "
             "*coefficients*: non-zero rational coefficients of T_1..T_K over all loops (the output floor).  "
             "*us/coef*: engine exact time per output coefficient.  Peak MB: growth of ru_maxrss during one run.")
-    text = "## expand (issue: foundation)\n\n" + head + "\n" + table(rows)
+    text = "## expand (issue: foundation)\n\n" + head + "\n" + table(rows) + "\n" + summary(rows)
     print(text)
     if not args.no_docs and not args.quick:
         write_docs(text)
