@@ -180,6 +180,8 @@ def _cell(res: dict) -> str:
         return f"> {res['timeout']:.0f} s"
     if "skipped" in res:
         return "skipped"
+    if "memory" in res.get("error", ""):
+        return "out of memory (8 GB)"
     return "failed"
 
 
@@ -216,7 +218,7 @@ def table(rows: list[dict]) -> str:
         for r in rs:
             ee, ef, fe, ff, sy = (r[m] for m in METHODS)
             per = f"{ee['time'] / r['coefficients'] * 1e6:.1f}" if "time" in ee and r.get("coefficients") else "-"
-            out.append(f"| {r['order']} | {r.get('coefficients', '-')} | {_cell(ee)} | {_cell(ef)} | {_cell(fe)} | "
+            out.append(f"| {r['order']} | {r.get('coefficients') or '-'} | {_cell(ee)} | {_cell(ef)} | {_cell(fe)} | "
                        f"{_cell(ff)} | {_cell(sy)} | {_ratio(ee, fe)} | {_ratio(ee, sy)} | {per} | "
                        f"{_mem(ee)} / {_mem(ef)} / {_mem(fe)} / {_mem(sy)} |")
         notes = []
@@ -295,6 +297,7 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=60.0, help="skip higher orders of a method slower than this (s)")
     ap.add_argument("--timeout", type=float, default=300.0, help="per-run timeout of the baselines (s)")
     ap.add_argument("--no-docs", action="store_true", help="do not rewrite docs/benchmarks.md")
+    ap.add_argument("--note", default="", help="text appended to the header of the docs section")
     ap.add_argument("--from-json", metavar="FILE", help="only render FILE (results of an earlier run) into the docs")
     ap.add_argument("--worker", nargs=3, metavar=("CASE", "METHOD", "ORDER"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -320,6 +323,8 @@ def main(argv=None) -> int:
             "Times are for the whole model (all loops), from the signed screws to d^k f, k <= K.  "
             "*coefficients*: non-zero rational coefficients of T_1..T_K over all loops (the output floor).  "
             "*us/coef*: engine exact time per output coefficient.  Peak MB: growth of ru_maxrss during one run.")
+    if args.note:
+        head += "  " + args.note
     text = "## expand (issue: foundation)\n\n" + head + "\n" + table(rows) + "\n" + summary(rows)
     print(text)
     if not args.no_docs and not args.quick:
