@@ -292,3 +292,19 @@ def test_float_reference_matches_float_poly_ring_on_long_loop():
                 b = ps[k][r][c]
                 for key in set(a) | set(b):
                     assert a.get(key, 0.0) == pytest.approx(b.get(key, 0.0), abs=1e-9)
+
+
+@pytest.mark.parametrize("m,a,b", [(5, 2, 3), (26, 2, 3), (40, 1, 2)])
+def test_fpoly_product_is_pointwise_product(m, a, b):
+    """FPoly products (base codes for small m, colex ranking when those overflow int64) evaluate as
+    the product of the factors' values."""
+    rng = np.random.default_rng(m)
+    from math import comb as _comb
+    p = FPoly(m, {a: rng.normal(size=_comb(m + a - 1, a)), 0: np.array([0.5])})
+    q = FPoly(m, {b: rng.normal(size=_comb(m + b - 1, b)), 1: rng.normal(size=m)})
+    x = rng.uniform(-1, 1, size=(3, m))
+    assert np.allclose((p * q)(x), p(x) * q(x), rtol=1e-10, atol=1e-10)
+    # embedding into more variables keeps values
+    joints = list(rng.permutation(m + 3)[:m])
+    X = rng.uniform(-1, 1, size=(2, m + 3))
+    assert np.allclose((p * q).embed(joints, m + 3)(X), (p * q)(X[:, joints]), rtol=1e-10, atol=1e-10)
