@@ -175,7 +175,9 @@ def test_flat_triangle_has_no_closed_configuration_nearby():
         r = least_squares(lambda x: _planar_residual(m, x), rng.uniform(-0.3, 0.3, 3))
         if np.linalg.norm(r.x) >= 0.05:
             assert np.max(np.abs(r.fun)) > 1e-5
-    # along the infinitesimal motion (kernel of J: x = (1, -2, 1)) the residual is quadratic, not zero
-    for t in (0.1, 0.05):
-        res = np.max(np.abs(_planar_residual(m, t * np.array([1.0, -2.0, 1.0]))))
-        assert res > 0.1 * t * t
+    # second-order rigidity: all joints lie on the x axis, so every column of J has v_x = p_y = 0 and
+    # the image of J is {v_x = 0}; along the only infinitesimal motion (kernel of J: x = (1, -2, 1))
+    # the translation error in x is quadratic and non-zero, i.e. d^2 f(x) is not in the image of J
+    for t in (0.1, 0.05, 0.01):
+        f = m.loop_transform(0, t * np.array([1.0, -2.0, 1.0]))
+        assert abs(f[0, 3]) > 0.5 * t * t
