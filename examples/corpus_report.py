@@ -180,7 +180,8 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
 
 def corpus_rows(folder: str) -> list[dict]:
     urdfs = sorted(glob.glob(os.path.join(folder, "*", "robot.urdf")))
-    return [analyse_robot(u) for u in urdfs]
+    from pinlocal.progress import progress
+    return [analyse_robot(u) for u in progress(urdfs, desc="corpus")]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -768,8 +768,9 @@ def minor_differentials(mechanism: Mechanism, k: int, order: int, *, q: Sequence
         cmax = max(ops.max_abs(e) / factorial(a) for a in range(order + 1) for row in js.terms[a] for e in row)
         cmax = max(cmax, 1e-300)
         zero_atol = {nu: tol_rel * factorial(nu) * cmax ** k for nu in range(1, order + 1)}
+    from .progress import progress
     out = []
-    for rows, cols in candidate_minors(st, k, mech.n, limit):
+    for rows, cols in progress(candidate_minors(st, k, mech.n, limit), desc=f"{k}-minors"):
         blocks = _minor_blocks(js, rows, cols)
         C = [[ops.constant_value(e) for e in row] for row in blocks[0]]
         if any(v is None for row in C for v in row):
