@@ -32,6 +32,7 @@ other than XML namespace identifiers (which browsers never fetch).
 from __future__ import annotations
 
 import contextlib
+import os
 import html as _html
 import re
 import signal
@@ -411,11 +412,17 @@ def network_references(html: str) -> list[str]:
 
 
 @contextlib.contextmanager
-def _visualizer():
-    """A meshcat Visualizer with its own zmq/web server on loopback, shut down afterwards."""
+def _visualizer(quiet: bool = False):
+    """A meshcat Visualizer with its own zmq/web server on loopback, shut down afterwards.
+
+    meshcat prints its URL on stdout: it goes to stderr, or nowhere when ``quiet``
+    (the static page never needs the server's URL).
+    """
     meshcat, _, _ = _meshcat()
-    with contextlib.redirect_stdout(sys.stderr):   # meshcat prints its URL on stdout
+    with contextlib.redirect_stdout(open(os.devnull, "w") if quiet else sys.stderr) as sink:
         vis = meshcat.Visualizer()
+    if quiet:
+        sink.close()
     try:
         yield vis
     finally:
@@ -450,7 +457,7 @@ def scene_html(mech: Mechanism, q: Sequence[float] | None = None, motions: Motio
     RuntimeError
         If the page refers to a network resource (it would not work offline).
     """
-    with _visualizer() as vis:
+    with _visualizer(quiet=True) as vis:
         info = build_scene(vis, mech, q, motions, **options)
         html = vis.static_html()
     k = html.rfind("</body>")
@@ -468,19 +475,21 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
     step = getattr(args, "step", None) or 0.025
     if steps < 1 or not step > 0:
         raise ModelError(f"{args.model}: --steps must be >= 1 and --step > 0")
+    out = None
+    if getattr(args, "html", None):
+        try:   # refuse an unwritable page before the tracing, not after it
+            out = open(args.html, "w", encoding="utf-8")
+        except OSError as exc:
+            raise ModelError(f"--html {args.html}: {exc.strerror}") from None
     motions = candidate_motions(mech, q, order=getattr(args, "order", None), tol=getattr(args, "tol", None),
                                 steps=steps, step_size=step)
     for mo in motions.motions:
         worst = float(np.max(mo.residuals))
         print(f"{mo.label}: {len(mo.q) - 1} steps, closure residual <= {worst:.1e}"
               f"{'' if mo.complete else ' (stopped early)'}", file=sys.stderr)
-    if getattr(args, "html", None):
-        html = scene_html(mech, q, motions)
-        try:
-            with open(args.html, "w", encoding="utf-8") as fh:
-                fh.write(html)
-        except OSError as exc:
-            raise ModelError(f"--html {args.html}: {exc.strerror}") from None
+    if out is not None:
+        with out:
+            out.write(scene_html(mech, q, motions))
         print(args.html)
         return 0
     with _visualizer() as vis:
