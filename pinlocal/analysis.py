@@ -91,7 +91,7 @@ class Analysis:
     type: str
     singularity: dict
     rank_strata: list
-    strata_wired: bool
+    strata: Any
     reduction: Reduction
     germ: Germ
     confirmed: bool | None
@@ -211,8 +211,8 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     tol : float, optional
         Relative tolerance of floating rank / zero decisions (default :data:`pinlocal.local.DEFAULT_TOL`).
     with_strata : bool
-        Compute the rank strata (:func:`pinlocal.strata.rank_strata`, when available) and
-        decide the kinematic flag from them (default); ``False`` skips them.
+        Compute the rank strata (:func:`pinlocal.strata.rank_strata`) and decide the
+        kinematic flag from them (default); ``False`` skips them (``strata`` is then ``None``).
 
     Returns
     -------
@@ -277,30 +277,24 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     cspace = gm.type not in ("regular", "isolated")
     constraint = red.rank < d_max
     strata: list = []
-    wired = False
-    kinematic: bool | None = True if cspace else None
-    rank_strata = None
+    sr = None
+    kinematic: bool | None = True if cspace else None   # a c-space singularity is always kinematic
     if with_strata:
-        try:
-            from .strata import rank_strata  # type: ignore[attr-defined]
-        except ImportError:
-            rank_strata = None
-    if rank_strata is not None:
+        from .strata import rank_strata
         sr = rank_strata(mech, red, tol=tol)
         strata = [(int(k), int(dim)) for k, dim in sr.strata]
-        wired = True
         if sr.kinematic is not None:
             kinematic = bool(sr.kinematic) or cspace
     elif not constraint:
         kinematic = False          # rank d_max is locally constant (lower semicontinuity)
-    if gm.type == "isolated" and not wired:
+    if gm.type == "isolated" and sr is None:
         kinematic = False          # V = {q0} near q0: the differential DOF is trivially constant on it
     return Analysis(mechanism=mech, q=red.q, exact=red.exact, tol=tol, closure_residual=red.residual,
                     rank=red.rank, max_rank=d_max, screw_algebra_bound=bound, differential_dof=red.d,
                     local_dof=gm.local_dimension, approximation_order=red.order, cone=cone,
                     branches=branches, type=gm.type,
                     singularity={"constraint": bool(constraint), "kinematic": kinematic, "cspace": bool(cspace)},
-                    rank_strata=strata, strata_wired=wired, reduction=red, germ=gm, confirmed=confirmed,
+                    rank_strata=strata, strata=sr, reduction=red, germ=gm, confirmed=confirmed,
                     notes=notes)
 
 
@@ -360,13 +354,23 @@ def analysis_text(a: Analysis) -> str:
     kin = s["kinematic"]
     kin_s = {True: "the differential DOF is not constant on V near q0",
              False: "the differential DOF is constant on V near q0",
-             None: "undecided (rank strata not available)"}[kin]
+             None: ("undecided (V and L_{r+1} have the same dimension; containment not decided)"
+                    if a.strata is not None else "undecided (rank strata not computed)")}[kin]
     out.append(f"  kinematic: {kin} — {kin_s}")
     out.append(f"  c-space: {s['cspace']} — V {'is not' if s['cspace'] else 'is'} a smooth manifold at q0")
     if a.rank_strata:
-        out.append("rank strata: " + ", ".join(f"L_{k}: local dim {dim}" for k, dim in a.rank_strata))
-    elif not a.strata_wired:
-        out.append("rank strata: not computed (pinlocal.strata not available)")
+        eq = a.strata.equations if a.strata is not None else {}
+        out.append("rank strata (L_k = points of V of rank < k):")
+        for k, dim in a.rank_strata:
+            counts = ""
+            if k in eq.get("schur", {}):
+                counts = (f"   [{eq['schur'][k]} Schur-complement minors; the seed's eq. Lknu: "
+                          f"{eq['seed'][k]:,} {k}-minors]")
+            out.append(f"  L_{k}: local dim {dim}{counts}")
+    elif a.strata is None:
+        out.append("rank strata: not computed")
+    else:
+        out.append("rank strata: none (rank J(q0) = d_max)")
     if a.confirmed is not None:
         out.append(f"numerical check on the true V (Newton projection): {'passed' if a.confirmed else 'FAILED'}")
     out.extend(f"note: {t}" for t in a.notes)

@@ -49,7 +49,7 @@ def test_known_linkages(name):
     assert a.max_rank <= a.screw_algebra_bound
     if typ == "regular":
         assert a.confirmed is True                      # Newton projection onto the true V
-        if a.strata_wired and a.local_dof == a.differential_dof:
+        if a.strata is not None and a.local_dof == a.differential_dof:
             # V smooth of dimension n - r: T_q V ⊂ ker J(q) forces rank J(q) <= r, so the rank is constant
             assert a.singularity["kinematic"] is False
     if ldof == 1:
