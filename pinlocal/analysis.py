@@ -34,7 +34,7 @@ from .errors import ModelError, UnsupportedError
 from .expansion import expand
 from .local import DEFAULT_TOL, Germ, Reduction, germ, reduce, to_fmpq
 from .mechanism import Mechanism
-from .screws import bracket_c
+from .screws import lie_closure
 
 __all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "max_rank",
            "screw_algebra_bound", "LocalSystem", "approximation"]
@@ -109,28 +109,15 @@ def max_rank(mechanism: Mechanism, samples: int = 4, tol: float | None = None, s
     tol = DEFAULT_TOL if tol is None else tol
     m = mechanism.substituted() if mechanism.parameters else mechanism
     rng = np.random.default_rng(seed)
-    Y = m.screw_array()
     best = 0
     for _ in range(samples):
-        J = _jacobian(m, Y, rng.uniform(-np.pi, np.pi, m.n))
+        J = m.jacobian(rng.uniform(-np.pi, np.pi, m.n))
         if J.size == 0:
             continue
         s = np.linalg.svd(J, compute_uv=False)
         if s[0] > 0:
             best = max(best, int(np.sum(s > tol * s[0])))
     return best
-
-
-def _jacobian(m: Mechanism, Y: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """``J(q)`` (seed eqs. Si, J) from a float screw array (the open chains: loops need not close)."""
-    from .screws import Ad, exp_screw
-    J = np.zeros((6 * m.gamma, m.n))
-    for l, loop in enumerate(m.loops):
-        g = np.eye(4)
-        for j, s in zip(loop.joints, loop.signs):
-            g = g @ exp_screw(s * Y[j], q[j])
-            J[6 * l:6 * l + 6, j] += s * (Ad(g) @ Y[j])
-    return J
 
 
 def screw_algebra_bound(mechanism: Mechanism, q: Sequence[float] | None = None, tol: float | None = None) -> int:
@@ -148,29 +135,15 @@ def screw_algebra_bound(mechanism: Mechanism, q: Sequence[float] | None = None, 
             gens = [[to_fmpq(sp.sympify(e)) for e in m.joints[j].screw] for j in loop.joints]
         else:
             gens = [list(map(float, s)) for s in m.loop_screws(l, q)]
-        basis: list = []
-
         def rank_of(vs):
             if not vs:
                 return 0
             if exact:
                 return flint.fmpq_mat(vs).rank()
-            A = np.array(vs, dtype=float)
-            s = np.linalg.svd(A, compute_uv=False)
+            s = np.linalg.svd(np.array(vs, dtype=float), compute_uv=False)
             return int(np.sum(s > tol * max(s[0], 1e-300))) if s[0] > 0 else 0
 
-        for v in gens:
-            if rank_of(basis + [v]) > len(basis):
-                basis.append(v)
-        grown = True
-        while grown and len(basis) < 6:
-            grown = False
-            for a in list(basis):
-                for b in list(basis):
-                    c = bracket_c(a, b)
-                    if rank_of(basis + [c]) > len(basis):
-                        basis.append(c)
-                        grown = True
+        basis = lie_closure(gens, rank_of)
         total += len(basis)
     return min(m.n, total)
 
