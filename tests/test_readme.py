@@ -1,0 +1,23 @@
+"""The README's Python API example runs as printed (documentation that cannot rot)."""
+import contextlib
+import io
+import os
+import re
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_readme_python_api_example_runs(monkeypatch):
+    text = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read()
+    section = text.split("## Python API", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    monkeypatch.chdir(ROOT)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {})
+    lines = out.getvalue().splitlines()
+    # the values the README's comments promise (seed df4bar entry; SPEC 6 types; 4 of 80 minors)
+    assert lines[0] == "-L*x1 - 2*L*x2 - L*x3"
+    assert lines[1].startswith("bifurcation 1")
+    assert any(line.startswith("cusp 0") for line in lines)
+    assert lines[-1] == "4 80"
