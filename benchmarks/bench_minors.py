@@ -50,23 +50,7 @@ def timed(fn, repeat: int = 3):
     return out, cold, best
 
 
-DOUBLE_PARALLELOGRAM = "".join(f"""
-[[joint]]
-name = "{nm}"
-axis = [0, 0, 1]
-point = [{x}, 0, 0]
-bodies = ["{a}", "{b}"]
-""" for nm, x, a, b in [("O1", 0, "ground", "crank1"), ("P1", 1, "crank1", "coupler"),
-                        ("P2", 3, "coupler", "crank2"), ("O2", 2, "crank2", "ground"),
-                        ("P3", 6, "coupler", "crank3"), ("O3", 5, "crank3", "ground")])
-
-
 def load(name):
-    if name == "double_parallelogram":      # flat double parallelogram (tests/test_strata.py)
-        import tempfile
-        with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
-            f.write('name = "Double parallelogram folded flat"\n' + DOUBLE_PARALLELOGRAM)
-        return pinlocal.load(f.name)
     m = pinlocal.load(pinlocal.model_path(name))
     return m.substituted() if m.parameters else m
 

@@ -337,7 +337,7 @@ def analysis_text(a: Analysis) -> str:
         for k, dim in a.rank_strata:
             counts = ""
             if k in eq.get("schur", {}):
-                counts = (f"   [{eq['schur'][k]} Schur-complement minors; the seed's eq. Lknu: "
+                counts = (f"   [{eq['schur'][k]} Schur-complement minor(s); the seed's eq. Lknu: "
                           f"{eq['seed'][k]:,} {k}-minors]")
             out.append(f"  L_{k}: local dim {dim}{counts}")
     elif a.strata is None:

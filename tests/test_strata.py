@@ -188,28 +188,12 @@ def test_analyze_reports_strata():
     assert doc["singularity"]["kinematic"] is True
 
 
-DOUBLE_PARALLELOGRAM = """
-name = "Double parallelogram folded flat"
-description = "three equal parallel cranks O_i P_i = (1, 0); O = (0,0), (2,0), (5,0); hand-derived"
-""" + "".join(f"""
-[[joint]]
-name = "{nm}"
-axis = [0, 0, 1]
-point = [{x}, 0, 0]
-bodies = ["{a}", "{b}"]
-""" for nm, x, a, b in [("O1", 0, "ground", "crank1"), ("P1", 1, "crank1", "coupler"),
-                        ("P2", 3, "coupler", "crank2"), ("O2", 2, "crank2", "ground"),
-                        ("P3", 6, "coupler", "crank3"), ("O3", 5, "crank3", "ground")])
-
-
-def test_kinematic_singularity_at_a_regular_point_double_parallelogram(tmp_path):
+def test_kinematic_singularity_at_a_regular_point_double_parallelogram():
     # Hand-derived: the coupler translates on a circle (parallelogram motion, theta the crank angle);
     # the third crank is redundant, so rank J = 6 - 1 = 5 along the motion, but in the flat
     # configuration all six joints lie on one line: each planar loop has rank 2, rank J = 4.
     # The anti-parallelogram motion of one loop is blocked by the other crank: V is one smooth curve.
-    p = tmp_path / "double_parallelogram.toml"
-    p.write_text(DOUBLE_PARALLELOGRAM)
-    m = pinlocal.load(str(p))
+    m = pinlocal.load(pinlocal.model_path("double_parallelogram"))
     red = reduce(m, 4)
     s = rank_strata(m, red)
     assert (s.rank, s.max_rank) == (4, 6)
