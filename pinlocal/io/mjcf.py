@@ -19,19 +19,14 @@ import xml.etree.ElementTree as ET
 from ..errors import ModelError
 from ..mechanism import Mechanism
 from .pinocchio import _pin, from_pinocchio
-from .urdf import _quiet_stderr
+from .urdf import _quiet_stderr, _xml_root
 
 __all__ = ["load_mjcf"]
 
 
 def _precheck(path: str) -> list[str]:
     """Refuse what Pinocchio would misread; return the names of the equality constraints in file order."""
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise ModelError(f"{path}: invalid XML ({exc})") from None
-    if root.tag != "mujoco":
-        raise ModelError(f"{path}: not an MJCF file (root element <{root.tag}>, expected <mujoco>)")
+    root = _xml_root(path, "mujoco", "an MJCF")
     for wb in root.findall("worldbody"):
         bodies = wb.findall("body")
         if len(bodies) > 1:

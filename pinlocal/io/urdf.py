@@ -161,14 +161,20 @@ def _quiet_stderr():
             cap.text = tmp.read().decode("utf-8", "replace")
 
 
-def _precheck(path: str) -> None:
-    """Refuse, with one line naming the joint, what Pinocchio's URDF parser would accept silently or noisily."""
+def _xml_root(path: str, tag: str, kind: str) -> ET.Element:
+    """The root element of an XML model file, which must be ``<tag>`` (one-line errors otherwise)."""
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
         raise ModelError(f"{path}: invalid XML ({exc})") from None
-    if root.tag != "robot":
-        raise ModelError(f"{path}: not a URDF file (root element <{root.tag}>, expected <robot>)")
+    if root.tag != tag:
+        raise ModelError(f"{path}: not {kind} file (root element <{root.tag}>, expected <{tag}>)")
+    return root
+
+
+def _precheck(path: str) -> None:
+    """Refuse, with one line naming the joint, what Pinocchio's URDF parser would accept silently or noisily."""
+    root = _xml_root(path, "robot", "a URDF")
     links = {l.get("name") for l in root.findall("link")}
     for j in root.findall("joint"):
         name, jtype = j.get("name", "?"), j.get("type", "?")
