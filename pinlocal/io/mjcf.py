@@ -14,7 +14,6 @@ in one body without a joint, at the origin).
 from __future__ import annotations
 
 import os
-import xml.etree.ElementTree as ET
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
