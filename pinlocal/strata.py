@@ -47,6 +47,7 @@ import flint
 import numpy as np
 
 from .errors import UnsupportedError
+from .local import _rref_pivots
 from .mechanism import Mechanism
 from .minors import (DEFAULT_TOL, JacobianSeries, _Ops, jacobian_series, minor_differentials,
                      seed_minor_count, structure)
@@ -101,17 +102,10 @@ class SchurSeries:
 
 
 def _pivots_exact(M: list[list]) -> list[int]:
+    """Pivot columns of a rational matrix given as nested lists (``local._rref_pivots``)."""
     if not M or not M[0]:
         return []
-    A = flint.fmpq_mat(M)
-    R, rk = A.rref()
-    piv = []
-    for i in range(rk):
-        for j in range(A.ncols()):
-            if R[i, j] != 0:
-                piv.append(j)
-                break
-    return piv
+    return _rref_pivots(flint.fmpq_mat(M))
 
 
 def _pivot_block(js: JacobianSeries, tol: float):
