@@ -163,6 +163,19 @@ def _predictor_from(motion, system, h):
     return motion.tangent
 
 
+def _save(fig, out: str, flag: str = "") -> str:
+    """Write and close a matplotlib figure; an unwritable path is one ModelError line."""
+    import matplotlib.pyplot as plt
+    fig.tight_layout()
+    try:
+        fig.savefig(out)
+    except OSError as exc:
+        raise ModelError(f"{flag}{out}: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
+    return out
+
+
 def draw_section(section: Section, mech: Mechanism, out: str, title: str | None = None) -> str:
     """Draw a :class:`Section` with matplotlib (Agg) to ``out`` (.png or .svg); returns ``out``."""
     ext = os.path.splitext(out)[1].lower()
@@ -198,14 +211,7 @@ def draw_section(section: Section, mech: Mechanism, out: str, title: str | None 
                  + ("\n" + textwrap.fill(section.note, 80) if section.note else ""), fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    try:
-        fig.savefig(out)
-    except OSError as exc:
-        raise ModelError(f"--out {out}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
-    return out
+    return _save(fig, out, "--out ")
 
 
 def draw_configurations(mech: Mechanism, configurations: Sequence[np.ndarray], labels: Sequence[str],
@@ -270,14 +276,7 @@ def draw_configurations(mech: Mechanism, configurations: Sequence[np.ndarray], l
         ax.axis("off")
     if title:
         fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    try:
-        fig.savefig(out)
-    except OSError as exc:
-        raise ModelError(f"{out}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
-    return out
+    return _save(fig, out)
 
 
 def plot_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
