@@ -32,9 +32,11 @@ import sympy as sp
 from .cones import TangentCone, linear_forms_text, tangent_cone
 from .errors import ModelError, UnsupportedError
 from .expansion import expand
-from .local import DEFAULT_TOL, Germ, Reduction, germ, reduce, to_fmpq
+from .linalg import exact_rank, numerical_rank
+from .local import Germ, Reduction, germ, reduce, to_fmpq
 from .mechanism import Mechanism
 from .screws import lie_closure
+from .tolerances import DEFAULT_TOL, Tolerances
 
 __all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "max_rank",
            "screw_algebra_bound", "LocalSystem", "approximation"]
@@ -96,6 +98,7 @@ class Analysis:
     germ: Germ
     confirmed: bool | None
     notes: list
+    tolerances: Tolerances = Tolerances()
 
 
 # --------------------------------------------------------------------------- ranks
@@ -112,11 +115,7 @@ def max_rank(mechanism: Mechanism, samples: int = 4, tol: float | None = None, s
     best = 0
     for _ in range(samples):
         J = m.jacobian(rng.uniform(-np.pi, np.pi, m.n))
-        if J.size == 0:
-            continue
-        s = np.linalg.svd(J, compute_uv=False)
-        if s[0] > 0:
-            best = max(best, int(np.sum(s > tol * s[0])))
+        best = max(best, numerical_rank(J, tol))
     return best
 
 
@@ -139,9 +138,8 @@ def screw_algebra_bound(mechanism: Mechanism, q: Sequence[float] | None = None, 
             if not vs:
                 return 0
             if exact:
-                return flint.fmpq_mat(vs).rank()
-            s = np.linalg.svd(np.array(vs, dtype=float), compute_uv=False)
-            return int(np.sum(s > tol * max(s[0], 1e-300))) if s[0] > 0 else 0
+                return exact_rank(vs)
+            return numerical_rank(np.array(vs, dtype=float), tol)
 
         basis = lie_closure(gens, rank_of)
         total += len(basis)
@@ -155,7 +153,7 @@ def _summary(g: Germ) -> tuple:
             g.cone_order, g.cone_dimension)
 
 
-def _confirm_regular(mech: Mechanism, red: Reduction, q: np.ndarray | None) -> bool:
+def _confirm_regular(mech: Mechanism, red: Reduction, q: np.ndarray | None, tols: Tolerances) -> bool:
     """Newton-project points ``x(s a)`` of the parametrisation onto the TRUE ``V``: the gap must be tiny."""
     from .motions import LoopClosure, correct
     system = LoopClosure.at(mech, q)
@@ -164,14 +162,14 @@ def _confirm_regular(mech: Mechanism, red: Reduction, q: np.ndarray | None) -> b
         a[k] = 1.0
         for s in (1e-2,):
             xp = red.x_at(s * a)
-            xc, res, ok = correct(system, xp)
-            if not ok or np.linalg.norm(xc - xp) > 1e-4 * s * max(1.0, np.linalg.norm(xp) / s):
+            xc, res, ok = correct(system, xp, tol=tols.residual)
+            if not ok or np.linalg.norm(xc - xp) > tols.projection * s * max(1.0, np.linalg.norm(xp) / s):
                 return False
     return True
 
 
 def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int | None = None,
-            tol: float | None = None, *, with_strata: bool = True) -> Analysis:
+            tol: "float | Tolerances | None" = None, *, with_strata: bool = True) -> Analysis:
     """Local analysis of ``V`` at ``q`` (SPEC 5.2).
 
     Parameters
@@ -181,8 +179,10 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         Configuration (default: the mechanism's ``q0``); must close the loops.
     order : int, optional
         Fixed approximation order ``nu``; default: automatic (module docstring).
-    tol : float, optional
-        Relative tolerance of floating rank / zero decisions (default :data:`pinlocal.local.DEFAULT_TOL`).
+    tol : float or Tolerances, optional
+        Relative tolerance of floating rank / zero decisions (default
+        :data:`pinlocal.tolerances.DEFAULT_TOL`); a :class:`~pinlocal.tolerances.Tolerances`
+        sets every threshold.  Reported as ``Analysis.tolerances``.
     with_strata : bool
         Compute the rank strata (:func:`pinlocal.strata.rank_strata`) and decide the
         kinematic flag from them (default); ``False`` skips them (``strata`` is then ``None``).
@@ -199,21 +199,22 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     (8, 9, 1, 'cusp', 0)
     """
     mech = mechanism.substituted() if mechanism.parameters else mechanism
-    tol = DEFAULT_TOL if tol is None else float(tol)
+    tols = Tolerances.coerce(tol)
+    tol = tols.rank
     if order is not None:
         schedule = (int(order),)
     else:
-        first = reduce(mech, 1, q=q, tol=tol)
+        first = reduce(mech, 1, q=q, tol=tols)
         schedule = _SCHEDULE_2D if first.d <= 2 else _SCHEDULE_HIGH
     prev = None
     result = None
     last_red = None
     last_err: Exception | None = None
     for K in schedule:
-        red = reduce(mech, K, q=q, tol=tol, previous=last_red)
+        red = reduce(mech, K, q=q, tol=tols, previous=last_red)
         last_red = red
         try:
-            gm = germ(red.g, red.d, K, red.exact, tol)
+            gm = germ(red.g, red.d, K, red.exact, tols)
         except UnsupportedError as exc:
             last_err = exc
             prev = None
@@ -243,7 +244,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
                                _point=(lambda s, h=h: red.x_at(h.point(s)))))
     confirmed = None
     if gm.type == "regular" and gm.min_order is None and red.d > 0:
-        confirmed = _confirm_regular(mech, red, red.q)
+        confirmed = _confirm_regular(mech, red, red.q, tols)
         if not confirmed:
             notes.append("numerical check: points of x(u) do not project onto V within tolerance; "
                          "the bifurcation equations may vanish only to the computed order")
@@ -254,7 +255,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     kinematic: bool | None = True if cspace else None   # a c-space singularity is always kinematic
     if with_strata:
         from .strata import rank_strata
-        sr = rank_strata(mech, red, tol=tol)
+        sr = rank_strata(mech, red, tol=tols)
         strata = [(int(k), int(dim)) for k, dim in sr.strata]
         if sr.kinematic is not None:
             kinematic = bool(sr.kinematic) or cspace
@@ -268,7 +269,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
                     branches=branches, type=gm.type,
                     singularity={"constraint": bool(constraint), "kinematic": kinematic, "cspace": bool(cspace)},
                     rank_strata=strata, strata=sr, reduction=red, germ=gm, confirmed=confirmed,
-                    notes=notes)
+                    notes=notes, tolerances=tols)
 
 
 # --------------------------------------------------------------------------- output
@@ -283,7 +284,8 @@ def analysis_json(a: Analysis) -> dict:
             "tangent_cone": {"order": a.cone.order, "dimension": a.cone.dimension},
             "branches": [{"tangent": [float(v) for v in b.tangent], "smooth": bool(b.smooth)} for b in a.branches],
             "type": a.type, "singularity": dict(a.singularity),
-            "rank_strata": [{"k": k, "local_dimension": dim} for k, dim in a.rank_strata]}
+            "rank_strata": [{"k": k, "local_dimension": dim} for k, dim in a.rank_strata],
+            "tolerances": a.tolerances.as_dict()}
 
 
 def _vec(v: np.ndarray) -> str:

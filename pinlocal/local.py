@@ -43,8 +43,9 @@ What is guaranteed, and to which order
   re-checks it numerically on the true ``V``.  Same for ``d >= 2`` with ``g`` vanishing.
 * ``d = 2`` with some ``g != 0``: the real half-branches of the chosen equation are exact
   consequences of its terms of degree ``<= order`` (edges certified, multiplicities exact for
-  rational data, clustered with relative distance 1e-5 otherwise); membership in the other
-  equations is checked to the available precision (relative 1e-7), i.e. a branch that leaves
+  rational data, clustered with relative distance ``Tolerances.root_cluster`` (1e-5) otherwise);
+  membership in the other equations is checked to the available precision (relative
+  ``Tolerances.membership``, 1e-7), i.e. a branch that leaves
   another equation only beyond degree ``order`` is not excluded.  Smooth = no fractional
   Puiseux exponent.
 * Tangent-cone contact orders (``K^i``, :mod:`pinlocal.cones`): exact for a single
@@ -68,16 +69,16 @@ import sympy as sp
 
 from .errors import ModelError, UnsupportedError
 from .expansion import expand
+from .linalg import numerical_rank, pivots as _pivots, rank_and_singular_values, rref_pivots as _rref_pivots
 from .mechanism import Mechanism
 from .screws import matmul_c
+from .tolerances import DEFAULT_TOL, Tolerances
 
-__all__ = ["Reduction", "reduce", "Germ", "HalfBranch", "ConeLine", "germ", "DEFAULT_TOL",
+__all__ = ["Reduction", "reduce", "Germ", "HalfBranch", "ConeLine", "germ", "DEFAULT_TOL", "Tolerances",
            "exact_jacobian", "QSeriesRing", "FSeriesRing", "to_fmpq", "poly_dict"]
 
-DEFAULT_TOL = 1e-9        # relative tolerance of rank / zero decisions on floats
-_PUISEUX_ZTOL = 1e-8      # relative zero threshold inside the floating Newton-Puiseux steps
-_ROOT_CLUSTER = 1e-5      # relative distance below which floating roots are one multiple root
-_CHECK_TOL = 1e-7         # relative tolerance of "a branch satisfies another equation"
+
+
 def to_fmpq(v: Any) -> flint.fmpq:
     """An exact rational (int, fmpq, sympy Rational, rational string) as ``fmpq``."""
     if isinstance(v, flint.fmpq):
@@ -318,26 +319,6 @@ def exact_jacobian(mechanism: Mechanism) -> flint.fmpq_mat:
     return flint.fmpq_mat(rows) if rows else flint.fmpq_mat(0, mech.n)
 
 
-def _rref_pivots(M: flint.fmpq_mat) -> list[int]:
-    R, r = M.rref()
-    piv = []
-    for i in range(r):
-        for j in range(M.ncols()):
-            if R[i, j] != 0:
-                piv.append(j)
-                break
-    return piv
-
-
-def _float_rank(J: np.ndarray, tol: float) -> tuple[int, np.ndarray]:
-    if J.size == 0:
-        return 0, np.zeros(0)
-    s = np.linalg.svd(J, compute_uv=False)
-    if s[0] == 0:
-        return 0, s
-    return int(np.sum(s > tol * s[0])), s
-
-
 # --------------------------------------------------------------------------
 # the reduction
 # --------------------------------------------------------------------------
@@ -418,6 +399,8 @@ class Reduction:
         Closure residual at ``q0``.
     q : ndarray of shape (n,) or None
         Configuration analysed (``None``: the mechanism's ``q0``).
+    tolerances : Tolerances
+        All floating thresholds used (``tol`` is ``tolerances.rank``).
     """
 
     mechanism: Mechanism
@@ -437,6 +420,7 @@ class Reduction:
     singular_values: np.ndarray
     residual: float
     q: np.ndarray | None
+    tolerances: Tolerances = Tolerances()
     _xs: list = field(repr=False, default_factory=list)      # internal graded series (ring elements)
     _ring: Any = field(repr=False, default=None)
     _scale: dict = field(repr=False, default_factory=dict)
@@ -573,7 +557,7 @@ def _compose_terms(terms: dict, xs: Sequence[Any], R: Any) -> Any:
 
 
 def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
-           tol: float | None = None, *, previous: "Reduction | None" = None) -> Reduction:
+           tol: "float | Tolerances | None" = None, *, previous: "Reduction | None" = None) -> Reduction:
     """Reduce ``V`` at ``q`` to its bifurcation equations in the kernel coordinates (module docstring, 1-2).
 
     Parameters
@@ -586,10 +570,11 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
         Configuration (default: the mechanism's ``q0``).  Must close the loops
         (:class:`~pinlocal.errors.NotClosedError` otherwise).  A non-reference ``q``
         makes the computation floating (screws ``S_i(q)``, seed eq. Si).
-    tol : float, optional
+    tol : float or Tolerances, optional
         Relative tolerance of the floating rank (singular values below ``tol * s_max``
         are zero) and of zero coefficients (relative to the size of the terms of the
-        same degree); default :data:`DEFAULT_TOL`.
+        same degree); default :data:`DEFAULT_TOL`.  A :class:`~pinlocal.tolerances.Tolerances`
+        sets every threshold.
     previous : Reduction, optional
         A reduction of the same mechanism, configuration and tolerance at a lower order:
         its ``x(u)`` (correct through its order) is continued instead of recomputed.
@@ -610,7 +595,8 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
     if not isinstance(order, int) or order < 1:
         raise ModelError(f"{mechanism.source or mechanism.name}: order must be an integer >= 1")
     mech = mechanism.substituted() if mechanism.parameters else mechanism
-    tol = DEFAULT_TOL if tol is None else float(tol)
+    tols = Tolerances.coerce(tol)
+    tol = tols.rank
     qv = None if q is None else np.asarray(q, dtype=float)
     if qv is not None and mech.q0 is None and not np.any(qv):
         qv = None
@@ -623,12 +609,11 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
         r = Jq.rank()
         pivots = _rref_pivots(Jq)
         rows = _rref_pivots(Jq.transpose())
-        _, sv = _float_rank(Jf, tol)
+        _, sv = rank_and_singular_values(Jf, tol)
     else:
-        import scipy.linalg as sla
-        r, sv = _float_rank(Jf, tol)
-        pivots = sorted(sla.qr(Jf, pivoting=True, mode="r")[1][:r].tolist()) if r else []
-        rows = sorted(sla.qr(Jf.T, pivoting=True, mode="r")[1][:r].tolist()) if r else []
+        r, sv = rank_and_singular_values(Jf, tol)
+        pivots = _pivots(Jf, r, exact=False)
+        rows = _pivots(Jf.T, r, exact=False)
     free = [j for j in range(n) if j not in pivots]
     d = n - r
     # M = J_cp^{-1}, B = J_cf
@@ -667,7 +652,7 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
     scale = {1: float(np.max(np.abs(Jf))) if Jf.size else 1.0}
     j_start = 1
     if (previous is not None and previous.order < order and previous.rank == r and previous.exact == exact
-            and previous.pivots == tuple(pivots) and previous.rows == tuple(rows) and previous.tol == tol
+            and previous.pivots == tuple(pivots) and previous.rows == tuple(rows) and previous.tolerances == tols
             and previous.mechanism is mech
             and ((previous.q is None and qv is None)
                  or (previous.q is not None and qv is not None and np.array_equal(previous.q, qv)))):
@@ -708,7 +693,7 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
         thr = np.zeros(R.N)
         ref = max(scale.values()) if scale else 1.0
         for k in range(R.K + 1):
-            thr[R.off[k]:R.off[k + 1]] = tol * max(scale.get(k, 0.0), 1e-3 * ref, 1e-300)
+            thr[R.off[k]:R.off[k + 1]] = tols.zero * max(scale.get(k, 0.0), tols.noise_floor * ref, 1e-300)
         cleaned = []
         for v in xi:
             if isinstance(v, FS):
@@ -722,7 +707,7 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
         for x in xs:
             if isinstance(x, FS):
                 c = x.c.copy()
-                c[np.abs(c) <= tol * 1e-3] = 0.0
+                c[np.abs(c) <= tols.zero * tols.noise_floor] = 0.0
                 xs_clean.append(FS(Rfull, c))
             else:
                 xs_clean.append(x)
@@ -737,7 +722,7 @@ def reduce(mechanism: Mechanism, order: int, q: Sequence[float] | None = None,
     return Reduction(mechanism=mech, rank=r, d=d, exact=exact, tol=tol, order=order, kernel=kernel,
                      free=tuple(free), pivots=tuple(pivots), rows=tuple(rows), x_of_u=x_of_u, g=g,
                      g_rows=tuple(g_rows), jacobian=Jf, singular_values=sv, residual=residual, q=qv,
-                     _xs=xs, _ring=Rfull, _scale=dict(scale))
+                     tolerances=tols, _xs=xs, _ring=Rfull, _scale=dict(scale))
 
 
 # --------------------------------------------------------------------------
@@ -854,7 +839,8 @@ def _clean(eqs: list[dict], tol: float) -> list[dict]:
     return out
 
 
-def germ(equations_in_u: Sequence[Any], d: int, order: int, exact: bool, tol: float | None = None) -> Germ:
+def germ(equations_in_u: Sequence[Any], d: int, order: int, exact: bool,
+         tol: "float | Tolerances | None" = None) -> Germ:
     """Real local dimension, half-branches and type of ``{g = 0}`` at ``0 in R^d`` (module docstring, 3).
 
     Parameters
@@ -866,8 +852,9 @@ def germ(equations_in_u: Sequence[Any], d: int, order: int, exact: bool, tol: fl
     order : int
     exact : bool
         Coefficients are exact rationals (decisions exact where the tangent data are rational).
-    tol : float, optional
-        Relative zero tolerance for floating coefficients (default :data:`DEFAULT_TOL`).
+    tol : float or Tolerances, optional
+        Relative zero tolerance for floating coefficients (default :data:`DEFAULT_TOL`); a
+        :class:`~pinlocal.tolerances.Tolerances` sets every threshold of the germ algorithms.
 
     Returns
     -------
@@ -887,14 +874,15 @@ def germ(equations_in_u: Sequence[Any], d: int, order: int, exact: bool, tol: fl
     >>> germ([{(0, 2): 1, (2, 0): 1}], 2, 6, exact=True).local_dimension   # x^2 + y^2 = 0
     0
     """
-    tol = DEFAULT_TOL if tol is None else float(tol)
+    tols = Tolerances.coerce(tol)
     eqs = _as_dicts(equations_in_u, d, order, exact)
     if not exact:
-        eqs = _clean(eqs, tol)
-    return _germ(eqs, d, order, exact, tol)
+        eqs = _clean(eqs, tols.zero)
+    return _germ(eqs, d, order, exact, tols)
 
 
-def _germ(eqs: list[dict], d: int, order: int, exact: bool, tol: float) -> Germ:
+def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> Germ:
+    """Dispatch on ``d`` and the lowest order ``m_min`` (module docstring, 3). eqs: ``{exponents: coeff}``."""
     if d == 0:
         return Germ(0, [], "isolated", order, None, [], 1, 0, 0)
     if not eqs:
@@ -908,12 +896,12 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tol: float) -> Germ:
     if m_min == 0:
         return Germ(0, [], "isolated", order, 0, [], 1, 0, d)    # 0 is not even a solution
     if m_min == 1:
-        return _eliminate(eqs, d, order, exact, tol)
+        return _eliminate(eqs, d, order, exact, tols)
     if d == 1:
         return Germ(0, [], "isolated", order, m_min, [ConeLine(np.array([1.0]), (1,), m_min)], m_min, 0, 1)
     if d == 2:
-        return _germ2(eqs, order, exact, tol, m_min)
-    return _germ_high(eqs, d, order, m_min)
+        return _germ2(eqs, order, exact, tols, m_min)
+    return _germ_high(eqs, d, order, m_min, tols)
 
 
 def _form_evaluator(form: dict, d: int) -> Callable[[np.ndarray], np.ndarray]:
@@ -923,14 +911,15 @@ def _form_evaluator(form: dict, d: int) -> Callable[[np.ndarray], np.ndarray]:
     return lambda a: np.prod(np.asarray(a)[..., None, :] ** E, axis=-1) @ c
 
 
-def _germ_high(eqs: list[dict], d: int, order: int, m_min: int, starts: int = 60) -> Germ:
+def _germ_high(eqs: list[dict], d: int, order: int, m_min: int, tols: Tolerances, starts: int = 60) -> Germ:
     """``d >= 3``, no linear terms: certify an isolated point from the lowest-order forms.
 
     If the lowest forms ``G_j`` (degree ``m_j``) of the equations with ``m_j <= i`` have no
     common real zero on the unit sphere, then ``max_j |g_j(u)| / |u|^(m_j) >= c > 0`` near 0,
     so ``0`` is isolated, and every arc has contact ``<= i`` (``K^i = {0}``).  The absence of a
     common zero is decided numerically: the minimum of ``sum_j G_j(a)^2`` (forms scaled to unit
-    largest coefficient) over the sphere, from ``starts`` seeded random starts, must exceed 1e-6.
+    largest coefficient) over the sphere, from ``starts`` seeded random starts, must exceed
+    ``tols.isolated``.
     Otherwise the germ is not decided here (UnsupportedError).
     """
     from scipy.optimize import least_squares
@@ -960,10 +949,10 @@ def _germ_high(eqs: list[dict], d: int, order: int, m_min: int, starts: int = 60
             best = min(best, float(np.sum([f(a) ** 2 for f, _ in active])))
             if best < 1e-10:
                 break
-        if best > 1e-6:
+        if best > tols.isolated:
             seq = [(k, d) for k in range(1, m_min)] + [(k, None) for k in range(m_min, i)] + [(i, 0)]
             return Germ(0, [], "isolated", order, m_min, [], i, 0, d, sequence=seq)
-    return _germ_high_curves(eqs, forms, d, order, m_min)
+    return _germ_high_curves(eqs, forms, d, order, m_min, tols)
 
 
 def _form_gradient(form: dict, d: int) -> Callable[[np.ndarray], np.ndarray]:
@@ -982,7 +971,7 @@ def _form_gradient(form: dict, d: int) -> Callable[[np.ndarray], np.ndarray]:
     return grad
 
 
-def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: int,
+def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: int, tols: Tolerances,
                       starts: int = 80) -> Germ:
     """``d >= 3``: curve germs whose tangent directions are non-degenerate common zeros of the lowest forms.
 
@@ -1006,19 +995,16 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
         a = x / np.linalg.norm(x)
         return np.array([f(a) for _, f, _ in low])
 
-    import scipy.linalg as sla
-
     def polish(a: np.ndarray) -> np.ndarray:
         """Newton on d-1 well-conditioned lowest forms and |a| = 1 (quadratic at a non-degenerate zero)."""
         for _ in range(30):
             T = np.linalg.svd(a[None, :])[2][1:].T
             Jg = np.array([g(a) @ T for _, _, g in low])
-            sv = np.linalg.svd(Jg, compute_uv=False)
-            if len(sv) < d - 1 or sv[d - 2] <= 1e-6 * sv[0]:
+            if numerical_rank(Jg, tols.degenerate) < d - 1:
                 raise UnsupportedError(f"real germ in {d} kernel coordinates: a tangent direction of the "
                                        "bifurcation equations is a degenerate common zero of their lowest "
                                        "forms; not decided")
-            sel = sorted(sla.qr(Jg.T, pivoting=True, mode="r")[1][:d - 1].tolist())
+            sel = _pivots(Jg.T, d - 1, exact=False)
             A = np.vstack([np.array([low[i][2](a) for i in sel]), a[None, :]])
             r = np.concatenate([[low[i][1](a) for i in sel], [(a @ a - 1) / 2]])
             step = np.linalg.solve(A, r)
@@ -1038,7 +1024,7 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
     for x0 in rng.normal(size=(starts, d)):
         x0 = x0 / np.linalg.norm(x0)
         sol = least_squares(res2, x0, jac=jac2, xtol=1e-15, ftol=1e-15, gtol=1e-15)
-        if not np.linalg.norm(sol.x) > 1e-12 or float(np.sum(res(sol.x) ** 2)) > 1e-6:
+        if not np.linalg.norm(sol.x) > 1e-12 or float(np.sum(res(sol.x) ** 2)) > tols.isolated:
             continue
         a0 = sol.x / np.linalg.norm(sol.x)
         if any(min(np.linalg.norm(a0 - z), np.linalg.norm(a0 + z)) < 1e-4 for z in zeros):
@@ -1056,11 +1042,10 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
     for a in zeros:
         T = np.linalg.svd(a[None, :])[2][1:].T                  # (d, d-1) basis of a^perp
         Jg = np.array([g(a) @ T for _, _, g in low])            # (m, d-1)
-        sv = np.linalg.svd(Jg, compute_uv=False)
-        if len(sv) < d - 1 or sv[d - 2] <= 1e-6 * sv[0]:
+        if numerical_rank(Jg, tols.degenerate) < d - 1:
             raise UnsupportedError(f"real germ in {d} kernel coordinates: a tangent direction of the bifurcation "
                                    "equations is a degenerate common zero of their lowest forms; not decided")
-        sel = sorted(sla.qr(Jg.T, pivoting=True, mode="r")[1][:d - 1].tolist())
+        sel = _pivots(Jg.T, d - 1, exact=False)
         Minv = np.linalg.inv(Jg[sel])
         Lw = max(order + 1 - max(ms[i] for i in sel), 1)
         L = Lw + 1
@@ -1078,7 +1063,7 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
             w = w - step
         u = np.zeros((d, Lw + 1))
         u[:, 1:] = (a[:, None] * np.eye(1, Lw, 0) + T @ w[:, :Lw])
-        ct = _contact(eqs, u, min(order + 1, Lw + m_min))
+        ct = _contact(eqs, u, min(order + 1, Lw + m_min), tols)
         lines.append(ConeLine(a.copy(), None, ct))
         if ct is None:
             sgn = (-1.0) ** np.arange(u.shape[1])
@@ -1100,7 +1085,7 @@ def _form_scale(e: dict, m: int) -> float:
 
 # ---------------------------------------------------------------- elimination of linear equations
 
-def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tol: float) -> Germ:
+def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> Germ:
     """Equations with non-zero linear parts: solve them for as many coordinates (IFT), recurse."""
     lin = [[e.get(tuple(1 if k == i else 0 for k in range(d)), 0) for i in range(d)] for e in eqs]
     if exact:
@@ -1108,11 +1093,10 @@ def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tol: float) -> 
         rows = _rref_pivots(A.transpose())
         piv = _rref_pivots(flint.fmpq_mat([lin[i] for i in rows]))
     else:
-        import scipy.linalg as sla
         Af = np.array(lin, dtype=float)
-        rk, _ = _float_rank(Af, tol)
-        rows = sorted(sla.qr(Af.T, pivoting=True, mode="r")[1][:rk].tolist())
-        piv = sorted(sla.qr(Af[rows], pivoting=True, mode="r")[1][:rk].tolist())
+        rk = numerical_rank(Af, tols.rank)
+        rows = _pivots(Af.T, rk, exact=False)
+        piv = _pivots(Af[rows], rk, exact=False)
     rho = len(rows)
     free = [i for i in range(d) if i not in piv]
     d2 = d - rho
@@ -1137,8 +1121,8 @@ def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tol: float) -> 
     rest = [_compose_terms(eqs[a], us, R) for a in range(len(eqs)) if a not in rows]
     sub = _as_dicts([_export(v, R) for v in rest if not _is_zero(v)], d2, order, exact)
     if not exact:
-        sub = _clean(sub, tol)
-    inner = _germ(sub, d2, order, exact, tol)
+        sub = _clean(sub, tols.zero)
+    inner = _germ(sub, d2, order, exact, tols)
     # map back through v -> u(v)
     C, E = _float_coeff_matrix(us, R, d)
     lin_map = np.zeros((d, d2))
@@ -1190,7 +1174,7 @@ def _eval_form(form: dict, v: tuple) -> Any:
     return acc
 
 
-def _linear_subst(F: dict, M: tuple, exact: bool) -> dict:
+def _linear_subst(F: dict, M: tuple) -> dict:
     """``F(M (s, y))`` for the 2x2 matrix ``M = ((a, b), (c, e))``: ``u1 = a s + b y``, ``u2 = c s + e y``."""
     (a, b), (c, e) = M
     out: dict = {}
@@ -1213,16 +1197,17 @@ def _linear_subst(F: dict, M: tuple, exact: bool) -> dict:
     return {k: v for k, v in out.items() if v != 0}
 
 
-def _zero_filter(F: dict, exact: bool) -> dict:
+def _zero_filter(F: dict, exact: bool, tols: Tolerances) -> dict:
+    """Drop zero coefficients of ``F`` (floats: ``<= tols.puiseux_zero`` times the largest)."""
     if exact:
         return {k: v for k, v in F.items() if v != 0}
     if not F:
         return F
     s = max(abs(v) for v in F.values())
-    return {k: v for k, v in F.items() if abs(v) > _PUISEUX_ZTOL * s}
+    return {k: v for k, v in F.items() if abs(v) > tols.puiseux_zero * s}
 
 
-def _edge_roots(coeffs: list, exact: bool) -> list[tuple[Any, int, bool]]:
+def _edge_roots(coeffs: list, exact: bool, tols: Tolerances) -> list[tuple[Any, int, bool]]:
     """Non-zero real roots of ``sum coeffs[k] c^k`` with multiplicities: ``[(root, mult, root_is_exact)]``."""
     out = []
     if exact and all(isinstance(c, (flint.fmpq, int)) for c in coeffs):
@@ -1237,7 +1222,7 @@ def _edge_roots(coeffs: list, exact: bool) -> list[tuple[Any, int, bool]]:
             elif deg > 1:
                 cs = [float(f[k]) for k in range(deg, -1, -1)]
                 for z in np.roots(cs):
-                    if abs(z.imag) <= 1e-9 * max(1.0, abs(z)) and abs(z) > 0:
+                    if abs(z.imag) <= tols.real_part_algebraic * max(1.0, abs(z)) and abs(z) > 0:
                         out.append((float(z.real), int(mlt), False))
         return out
     cs = [float(c) for c in coeffs][::-1]
@@ -1249,14 +1234,14 @@ def _edge_roots(coeffs: list, exact: bool) -> list[tuple[Any, int, bool]]:
     clusters: list[list] = []
     for z in zs:
         for cl in clusters:
-            if abs(z - cl[0]) <= _ROOT_CLUSTER * max(1.0, abs(cl[0])):
+            if abs(z - cl[0]) <= tols.root_cluster * max(1.0, abs(cl[0])):
                 cl.append(z)
                 break
         else:
             clusters.append([z])
     for cl in clusters:
         z = np.mean(cl)
-        if abs(z.imag) <= 1e-7 * max(1.0, abs(z)) and abs(z) > 1e-12:
+        if abs(z.imag) <= tols.real_part * max(1.0, abs(z)) and abs(z) > 1e-12:
             out.append((float(z.real), len(cl), False))
     return out
 
@@ -1270,9 +1255,9 @@ class _Node:
     tail_zero: bool = False
 
 
-def _puiseux(F: dict, N: int, chain: list, exact: bool, out: list, prefixes: list, level1: bool) -> None:
+def _puiseux(F: dict, N: int, chain: list, exact: bool, out: list, prefixes: list, tols: Tolerances) -> None:
     """Real Newton-Puiseux from the current level (``F`` known for t-exponent ``< N``; level 1: degree ``< N``)."""
-    F = _zero_filter(F, exact)
+    F = _zero_filter(F, exact, tols)
     if all(q == 1 for q, *_ in chain):
         prefixes.append(list(chain))
     if not F:
@@ -1303,7 +1288,7 @@ def _puiseux(F: dict, N: int, chain: list, exact: bool, out: list, prefixes: lis
         for (i, j) in edge:
             coeffs[j - jend] = F[(i, j)]
         p, q = gam.numerator, gam.denominator
-        for c, mult, c_exact in _edge_roots(coeffs, exact):
+        for c, mult, c_exact in _edge_roots(coeffs, exact, tols):
             ex = exact and c_exact
             F1: dict = {}
             N1 = q * N - int(q * w)
@@ -1323,11 +1308,11 @@ def _puiseux(F: dict, N: int, chain: list, exact: bool, out: list, prefixes: lis
             F1.pop((0, 0), None)      # P(c) = 0
             newchain = chain + [(q, p, c, ex)]
             if mult == 1:
-                out.append(_Node(newchain, "terminal", _zero_filter(F1, ex), N1))
+                out.append(_Node(newchain, "terminal", _zero_filter(F1, ex, tols), N1))
                 if q == 1:
                     prefixes.append(list(newchain))
             else:
-                _puiseux(F1, N1, newchain, ex, out, prefixes, False)
+                _puiseux(F1, N1, newchain, ex, out, prefixes, tols)
         cur = edge[0]
 
 
@@ -1412,12 +1397,12 @@ def _eval_along(eq: dict, u: np.ndarray, L: int) -> tuple[np.ndarray, np.ndarray
     return val, bnd
 
 
-def _contact(eqs: list[dict], u: np.ndarray, L: int) -> int | None:
+def _contact(eqs: list[dict], u: np.ndarray, L: int, tols: Tolerances) -> int | None:
     """Smallest ``k`` with a non-zero ``tau^k`` coefficient of some equation along ``u(tau)``; ``None``: none below ``L``."""
     best = None
     for e in eqs:
         val, bnd = _eval_along(e, u, L)
-        nz = [k for k in range(L) if abs(val[k]) > _CHECK_TOL * max(bnd[k], 1e-300)]
+        nz = [k for k in range(L) if abs(val[k]) > tols.membership * max(bnd[k], 1e-300)]
         if nz:
             best = nz[0] if best is None else min(best, nz[0])
     return best
@@ -1447,13 +1432,13 @@ def _exact_contact(eqs: list[dict], M: tuple, chain: list, K: int) -> int | None
     return best
 
 
-def _germ2(eqs: list[dict], order: int, exact: bool, tol: float, m_min: int) -> Germ:
+def _germ2(eqs: list[dict], order: int, exact: bool, tols: Tolerances, m_min: int) -> Germ:
     """Two unknowns: try each equation (lowest order first) as the one whose real Puiseux branches are followed."""
     cands = sorted(range(len(eqs)), key=lambda k: (min(sum(m) for m in eqs[k]), len(eqs[k])))
     reasons = []
     for k in cands:
         try:
-            return _germ2_with(eqs, k, order, exact, tol, m_min)
+            return _germ2_with(eqs, k, order, exact, tols, m_min)
         except _Undetermined as exc:
             reasons.append(str(exc))
     if len(eqs) > 1:
@@ -1467,13 +1452,19 @@ def _germ2(eqs: list[dict], order: int, exact: bool, tol: float, m_min: int) -> 
             if not combo:
                 continue
             try:
-                return _germ2_with(eqs + [combo], len(eqs), order, exact, tol, m_min)
+                return _germ2_with(eqs + [combo], len(eqs), order, exact, tols, m_min)
             except _Undetermined as exc:
                 reasons.append(str(exc))
     raise UnsupportedError("germ not determined at order %d: %s" % (order, reasons[0] if reasons else "?"))
 
 
-def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tol: float, m_min: int) -> Germ:
+def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tols: Tolerances, m_min: int) -> Germ:
+    """Two unknowns, following the real Puiseux half-branches of equation ``k`` (Walker, IV.3).
+
+    eqs: ``{(i, j): coeff}``; the half-branches of ``eqs[k]`` are checked against all others
+    (``tols.membership``); returns the :class:`Germ` with its tangent-cone lines.  Raises
+    ``_Undetermined`` when this equation does not decide at ``order``.
+    """
     G = eqs[k]
     m = min(sum(mm) for mm in G)
     low = {mm: c for mm, c in G.items() if sum(mm) == m}
@@ -1492,7 +1483,7 @@ def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tol: float, m_
     if exact:
         Mq = tuple(tuple(flint.fmpq(z) for z in row) for row in Mq)
     Mf = np.array([[float(z) for z in row] for row in Mq])
-    F = _zero_filter(_linear_subst(G, Mq, exact), exact)
+    F = _zero_filter(_linear_subst(G, Mq), exact, tols)
     halves: list[HalfBranch] = []
     lines: dict = {}
     others = [e for i, e in enumerate(eqs) if i != k]
@@ -1502,13 +1493,13 @@ def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tol: float, m_
         Fs = {(i, j): c * (sigma ** i) for (i, j), c in F.items()}
         out: list[_Node] = []
         prefixes: list = []
-        _puiseux(Fs, order + 1, [], exact, out, prefixes, True)
+        _puiseux(Fs, order + 1, [], exact, out, prefixes, tols)
         if sigma == 1:
             prefixes_plus = prefixes
         for node in out:
             u, Q, L = _branch_series(node, sigma, Mf)
             Lchk = min(L, Q * (order + 1))
-            if others and _contact(others, u, Lchk) is not None:
+            if others and _contact(others, u, Lchk, tols) is not None:
                 continue
             lead = None
             for kk in range(u.shape[1]):
@@ -1537,7 +1528,7 @@ def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tol: float, m_
                     y[P] += float(c)
             s = np.zeros(order + 2)
             s[1] = 1.0
-            ct = _contact(all_eqs, Mf @ np.vstack([s, y]), order + 1)
+            ct = _contact(all_eqs, Mf @ np.vstack([s, y]), order + 1, tols)
         kd = (key_dir[0], (key_dir[1] if exact and isinstance(key_dir[1], flint.fmpq) else round(float(key_dir[1]), 9)))
         prev = lines.get(kd, ("unset",))
         if prev == ("unset",):
@@ -1560,7 +1551,7 @@ def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tol: float, m_
         if not h.smooth:
             continue
         for i, ln in enumerate(cone_lines):
-            if abs(abs(float(h.tangent @ ln.direction)) - 1) < 1e-7:
+            if abs(abs(float(h.tangent @ ln.direction)) - 1) < tols.membership:
                 cone_lines[i] = ConeLine(ln.direction, ln.exact_direction, None)
                 break
         else:

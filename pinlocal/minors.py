@@ -63,15 +63,16 @@ import sympy as sp
 
 from .errors import ModelError, UnsupportedError
 from .expansion import expand
+from .linalg import exact_rank, numerical_rank
 from .mechanism import Mechanism
 from .rings import FPoly
 from .screws import lie_closure
+from .tolerances import DEFAULT_TOL
 
 __all__ = ["JacobianSeries", "jacobian_series", "Structure", "structure", "MinorsResult", "Minor",
            "minor_differentials", "minors_json", "minors_text", "compositions", "seed_minor_count",
            "det_c", "DEFAULT_TOL", "MAX_FORMED"]
 
-DEFAULT_TOL = 1e-9
 """Default relative tolerance of zero decisions in floating mode."""
 
 MAX_FORMED = 200_000
@@ -356,7 +357,7 @@ def _rank_exact(M: sp.Matrix) -> int:
     if M.shape[0] == 0 or M.shape[1] == 0:
         return 0
     if all(e.is_Rational for e in M):
-        return flint.fmpq_mat([[flint.fmpq(int(e.p), int(e.q)) for e in M.row(i)] for i in range(M.shape[0])]).rank()
+        return exact_rank([[flint.fmpq(int(e.p), int(e.q)) for e in M.row(i)] for i in range(M.shape[0])])
     return M.rank(simplify=True)
 
 
@@ -372,8 +373,7 @@ def _lie_closure_basis(Y: np.ndarray | sp.Matrix, exact: bool, tol: float):
     def rank(vs):
         if not vs:
             return 0
-        sv = np.linalg.svd(np.array(vs, dtype=float), compute_uv=False)
-        return int(np.sum(sv > tol * max(scale, sv[0])))
+        return numerical_rank(np.array(vs, dtype=float), tol, floor=scale)
     basis = lie_closure(cols, rank)
     return np.array(basis, dtype=float).T if basis else np.zeros((6, 0))
 
@@ -418,9 +418,7 @@ def structure(mechanism: Mechanism, *, exact: bool | None = None, tol: float | N
                 if exact:
                     rk = _rank_exact(B.extract(list(rows), list(range(d))))
                 else:
-                    sub = B[list(rows), :]
-                    s = np.linalg.svd(sub, compute_uv=False)
-                    rk = int(np.sum(s > tol * max(1.0, float(np.max(np.abs(B))))))
+                    rk = numerical_rank(B[list(rows), :], tol, reference=max(1.0, float(np.max(np.abs(B)))))
                 if rk == c:
                     ok.append(tuple(6 * l + r for r in rows))
             if not ok:
@@ -528,7 +526,7 @@ def _adapted_bases(C: list[list], exact: bool, tol_abs: float):
     if not exact:
         A = np.array(C, dtype=float).reshape(k, k)
         P, s, Qt = np.linalg.svd(A)
-        rho = int(np.sum(s > tol_abs))
+        rho = numerical_rank(None, tol_abs, reference=1.0, s=s)
         U, W = P.T, Qt.T
         detUW = float(np.linalg.det(U) * np.linalg.det(W))
         return U.tolist(), W.tolist(), [float(v) for v in s[:rho]], detUW

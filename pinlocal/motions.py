@@ -34,15 +34,16 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .errors import ModelError, UnsupportedError
+from .linalg import kernel_basis
 from .mechanism import Mechanism
+from .tolerances import DEFAULT_TOLERANCES
 
 __all__ = ["LoopClosure", "TruncatedSystem", "Trace", "Motion", "correct", "trace",
            "trace_branch", "trace_truncated", "half_branch_starts", "kernel_basis",
            "candidate_motions", "DEFAULT_TOL"]
 
-DEFAULT_TOL = 1e-10      # residual tolerance, relative to the screw scale
-_RCOND = 1e-12           # cut-off of the minimum-norm least-squares corrector
-_KERNEL_RTOL = 1e-8      # numerical kernel of dF, relative to its largest singular value
+DEFAULT_TOL = DEFAULT_TOLERANCES.residual   # residual tolerance, relative to the screw scale
+_RCOND = 1e-12           # cut-off of the minimum-norm least-squares corrector (not a decision)
 
 
 # --------------------------------------------------------------------------
@@ -212,21 +213,6 @@ class TruncatedSystem:
 # --------------------------------------------------------------------------
 # corrector and kernel
 # --------------------------------------------------------------------------
-
-def kernel_basis(A: np.ndarray, rtol: float = _KERNEL_RTOL) -> np.ndarray:
-    """Orthonormal basis of the numerical kernel of ``A`` (m, n); shape ``(n, d)``.
-
-    Singular values ``<= rtol * sigma_max`` count as zero (``sigma_max`` at least 1e-300).
-    """
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    n = A.shape[1]
-    if A.shape[0] == 0:
-        return np.eye(n)
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    smax = max(float(s[0]) if s.size else 0.0, 1e-300)
-    rank = int(np.sum(s > rtol * smax))
-    return Vt[rank:].T.copy()
-
 
 def correct(system, x: np.ndarray, *, normal: np.ndarray | None = None, offset: float = 0.0,
             sphere: float | None = None, tol: float = DEFAULT_TOL, max_iter: int = 40
@@ -603,7 +589,7 @@ def candidate_motions(mechanism: Mechanism, q: Sequence[float] | None = None, *,
     system = LoopClosure.at(mechanism, q)
     system.mechanism.require_closed(system.q0)
     J = system.mechanism.jacobian(system.q0)
-    rtol = tol if tol is not None else 1e-9
+    rtol = tol if tol is not None else DEFAULT_TOLERANCES.rank
     N = kernel_basis(J, rtol)
     rank = system.n - N.shape[1]
     starts: list[tuple[str, np.ndarray, bool | None, str, Predictor | np.ndarray]] = []

@@ -47,11 +47,12 @@ import flint
 import numpy as np
 
 from .errors import UnsupportedError
-from .local import _rref_pivots
+from .linalg import exact_rank, numerical_rank, pivots, rank_and_singular_values, rref_pivots
 from .mechanism import Mechanism
-from .minors import (DEFAULT_TOL, JacobianSeries, _Ops, jacobian_series, minor_differentials,
+from .minors import (JacobianSeries, _Ops, jacobian_series, minor_differentials,
                      seed_minor_count, structure)
 from .rings import FPoly
+from .tolerances import DEFAULT_TOL, Tolerances
 
 __all__ = ["SchurSeries", "schur_complement", "schur_in_u", "StrataResult", "rank_strata", "stratum_equations",
            "LkSystem", "lk_system", "minors_in_u", "StratumCone", "stratum_cone"]
@@ -102,10 +103,10 @@ class SchurSeries:
 
 
 def _pivots_exact(M: list[list]) -> list[int]:
-    """Pivot columns of a rational matrix given as nested lists (``local._rref_pivots``)."""
+    """Pivot columns of a rational matrix given as nested lists (:func:`pinlocal.linalg.rref_pivots`)."""
     if not M or not M[0]:
         return []
-    return _rref_pivots(flint.fmpq_mat(M))
+    return rref_pivots(flint.fmpq_mat(M))
 
 
 def _pivot_block(js: JacobianSeries, tol: float):
@@ -125,13 +126,10 @@ def _pivot_block(js: JacobianSeries, tol: float):
         rows_p = sorted(rows[i] for i in _pivots_exact([[Jh0[i][j] for i in range(len(rows))] for j in cols_p])) \
             if r else []
     else:
-        import scipy.linalg as sla
         A = np.array(Jh0, dtype=float).reshape(len(rows), n)
-        sv = np.linalg.svd(A, compute_uv=False) if A.size else np.zeros(0)
-        r = int(np.sum(sv > tol * sv[0])) if sv.size and sv[0] > 0 else 0
-        cols_p = sorted(sla.qr(A, pivoting=True, mode="r")[1][:r].tolist()) if r else []
-        rows_p = sorted(rows[i] for i in sla.qr(A[:, cols_p].T, pivoting=True, mode="r")[1][:r].tolist()) \
-            if r else []
+        r = numerical_rank(A, tol)
+        cols_p = pivots(A, r, exact=False)
+        rows_p = sorted(rows[i] for i in pivots(A[:, cols_p].T, r, exact=False))
     S_rows = tuple(i for i in rows if i not in rows_p)
     S_cols = tuple(j for j in range(n) if j not in cols_p)
     return tuple(rows), tuple(rows_p), tuple(cols_p), S_rows, S_cols, r, C0
@@ -406,7 +404,7 @@ class StrataResult:
     germs: dict = field(default_factory=dict, repr=False)
 
 
-def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: float | None = None,
+def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: "float | Tolerances | None" = None,
                 max_rank: int | None = None) -> StrataResult:
     """Real local dimension at ``q0`` of every ``L_k``, ``r < k <= d_max``, and the kinematic decision.
 
@@ -415,8 +413,8 @@ def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: float | None = Non
     mechanism : Mechanism
     reduction : pinlocal.local.Reduction
         At the configuration and order to use (``x(u)``, ``g``).
-    tol : float, optional
-        Relative floating tolerance (default: the reduction's).
+    tol : float or Tolerances, optional
+        Floating tolerances (default: the reduction's ``tolerances``).
     max_rank : int, optional
         ``d_max`` if already known (default: :func:`pinlocal.analysis.max_rank`).
 
@@ -435,7 +433,8 @@ def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: float | None = Non
     """
     from .local import reduce
     mech = reduction.mechanism
-    tol = reduction.tol if tol is None else float(tol)
+    tols = reduction.tolerances if tol is None else Tolerances.coerce(tol)
+    tol = tols.rank
     r, d, K = reduction.rank, reduction.d, reduction.order
     if max_rank is None:
         from .analysis import max_rank as _max_rank
@@ -448,9 +447,9 @@ def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: float | None = Non
     last: Exception | None = None
     for extra in range(0, 5):
         if extra:
-            reduction = reduce(mech, K + extra, q=reduction.q, tol=tol, previous=reduction)
+            reduction = reduce(mech, K + extra, q=reduction.q, tol=tols, previous=reduction)
         try:
-            out = _strata_at(reduction, mech, r, d, max_rank, tol, equations, notes)
+            out = _strata_at(reduction, mech, r, d, max_rank, tols, equations, notes)
         except UnsupportedError as exc:      # a germ not determined at this order: raise the order
             last = exc
             continue
@@ -460,26 +459,28 @@ def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: float | None = Non
     raise last if last else UnsupportedError("rank strata not determined")
 
 
-def _strata_at(reduction: Any, mech: Mechanism, r: int, d: int, max_rank: int, tol: float,
+def _strata_at(reduction: Any, mech: Mechanism, r: int, d: int, max_rank: int, tols: Tolerances,
                equations: dict, notes: list) -> "StrataResult":
+    """Germs of ``V`` and of every ``L_k`` at one order (module docstring, 3); raises UnsupportedError."""
     from .local import germ
     K = reduction.order
+    tol = tols.rank
     atol = 0.0
     if not reduction.exact:
         s0 = float(np.max(np.abs(reduction.jacobian))) if reduction.jacobian.size else 1.0
-        atol = tol * max(s0, 1.0)
+        atol = tols.zero * max(s0, 1.0)
     S_u, S_rows, S_cols, rS = schur_in_u(reduction, tol, atol)
     if rS != r:
         raise UnsupportedError(f"{mech.source or mech.name}: rank of J(q0) ambiguous at tolerance {tol:g} "
                                f"({rS} vs {r})")
     equations["rows_reduced"] = len(S_rows) + r
-    gV = germ(reduction.g, d, K, reduction.exact, tol)
+    gV = germ(reduction.g, d, K, reduction.exact, tols)
     strata, cones, germs = [], {}, {"V": gV}
     for k in range(r + 1, max_rank + 1):
         eqs = stratum_equations(reduction, S_u, r, k, atol)
         equations["schur"][k] = comb(len(S_rows), k - r) * comb(len(S_cols), k - r)
         equations["seed"][k] = seed_minor_count(mech, k)
-        gL = germ(list(reduction.g) + list(eqs), d, K, reduction.exact, tol)
+        gL = germ(list(reduction.g) + list(eqs), d, K, reduction.exact, tols)
         strata.append((k, int(gL.local_dimension)))
         germs[k] = gL
         cones[k] = stratum_cone(reduction, gL, _linear_rank(list(reduction.g) + list(eqs), d,
@@ -520,11 +521,8 @@ def _linear_rank(eqs: Sequence[Any], d: int, exact: bool, tol: float) -> int:
     if not rows or d == 0:
         return 0
     if exact:
-        return flint.fmpq_mat([[flint.fmpq(v) if not isinstance(v, flint.fmpq) else v for v in row]
-                               for row in rows]).rank()
-    A = np.array(rows, dtype=float)
-    sv = np.linalg.svd(A, compute_uv=False)
-    return int(np.sum(sv > tol * max(sv[0], 1e-300))) if sv.size and sv[0] > 0 else 0
+        return exact_rank(rows)
+    return numerical_rank(np.array(rows, dtype=float), tol)
 
 
 def stratum_cone(reduction: Any, gL: Any, rho: int) -> StratumCone:

@@ -6,7 +6,8 @@ import importlib
 
 import pytest
 
-MODULES = ["pinlocal.screws", "pinlocal.expansion", "pinlocal.expr", "pinlocal.mechanism", "pinlocal.reference"]
+MODULES = ["pinlocal.screws", "pinlocal.expansion", "pinlocal.expr", "pinlocal.mechanism", "pinlocal.reference",
+           "pinlocal.linalg", "pinlocal.tolerances"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,0 +1,105 @@
+"""The tolerances of the floating decisions: one frozen object, carried on every result and reported.
+
+Exact (rational) models decide everything exactly; the tolerances are then reported but do not
+change the answer.  Floating models use these numbers and nothing else: every floating rank,
+zero, root or membership decision of the package reads its threshold from a
+:class:`Tolerances` (bottom layer: no pinlocal imports).
+
+``--tol`` / ``tol=`` sets :attr:`Tolerances.rank` and :attr:`Tolerances.zero` (SPEC 3); the
+other fields are the inner thresholds of the algorithms, with the defaults below.
+
+Examples
+--------
+>>> t = Tolerances.from_tol(1e-6)
+>>> t.rank, t.zero, t.residual
+(1e-06, 1e-06, 1e-10)
+>>> Tolerances.coerce(None) == Tolerances()
+True
+>>> sorted(Tolerances().as_dict())[:3]
+['degenerate', 'isolated', 'kernel']
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+__all__ = ["Tolerances", "DEFAULT_TOLERANCES", "DEFAULT_TOL"]
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Relative thresholds of the floating decisions (all dimensionless).
+
+    Attributes
+    ----------
+    rank : float
+        Singular values ``<= rank * s_max`` are zero (rank of ``J``, of linear parts, of blocks).
+    zero : float
+        A series coefficient ``<= zero *`` (size of the terms of the same degree) is zero.
+    noise_floor : float
+        The size of a degree is at least ``noise_floor *`` the largest degree size when
+        coefficients are cleaned (a degree whose terms all cancel is not its own reference).
+    puiseux_zero : float
+        Zero threshold (relative to the largest coefficient) inside the floating Newton-Puiseux steps.
+    root_cluster : float
+        Floating roots closer than this (relative) are one multiple root.
+    real_part : float
+        A floating root ``z`` is real when ``|Im z| <= real_part * max(1, |z|)``.
+    real_part_algebraic : float
+        The same for the numerical roots of an irreducible rational factor of degree ``>= 2``.
+    membership : float
+        A branch satisfies another equation when its coefficients are ``<= membership *`` their
+        cancellation-free bound.
+    isolated : float
+        ``d >= 3``: the lowest forms have no common real zero on the unit sphere when the minimum
+        of ``sum G_j^2`` (forms scaled to unit largest coefficient) exceeds this.
+    degenerate : float
+        Rank tolerance of the lowest forms' Jacobian at a tangent direction (``d >= 3``).
+    residual : float
+        Closure residual accepted by the corrector, relative to the screw scale.
+    projection : float
+        A point ``x(s a)`` of a regular parametrisation is confirmed on the true ``V`` when its
+        Newton projection moves it by at most ``projection * s``.
+    kernel : float
+        Numerical kernel of a constraint Jacobian during continuation (relative to ``s_max``).
+    """
+
+    rank: float = 1e-9
+    zero: float = 1e-9
+    noise_floor: float = 1e-3
+    puiseux_zero: float = 1e-8
+    root_cluster: float = 1e-5
+    real_part: float = 1e-7
+    real_part_algebraic: float = 1e-9
+    membership: float = 1e-7
+    isolated: float = 1e-6
+    degenerate: float = 1e-6
+    residual: float = 1e-10
+    projection: float = 1e-4
+    kernel: float = 1e-8
+
+    @classmethod
+    def from_tol(cls, tol: float) -> "Tolerances":
+        """The defaults with the user's relative tolerance for ranks and zero coefficients."""
+        return cls(rank=float(tol), zero=float(tol))
+
+    @classmethod
+    def coerce(cls, tol: "Tolerances | float | None") -> "Tolerances":
+        """``None`` -> defaults; a float -> :meth:`from_tol`; a :class:`Tolerances` unchanged."""
+        if tol is None:
+            return DEFAULT_TOLERANCES
+        if isinstance(tol, Tolerances):
+            return tol
+        return cls.from_tol(float(tol))
+
+    def with_(self, **changes: Any) -> "Tolerances":
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict[str, float]:
+        """The fields as a JSON-ready dict (the ``tolerances`` object of ``analyze --json``)."""
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+DEFAULT_TOLERANCES = Tolerances()
+DEFAULT_TOL = DEFAULT_TOLERANCES.rank      # the historical name of the default relative tolerance
