@@ -131,6 +131,7 @@ def test_page_is_self_contained(double_watt_page):
 
 
 def test_animation_frames_close_the_loops_and_start_at_q0(double_watt_page):
+    from pinlocal.viz.groups import motion_groups
     m, ms, html = double_watt_page
     cmds = _commands(html)
     anims = [c for c in cmds if c["type"] == "set_animation"]
@@ -138,8 +139,10 @@ def test_animation_frames_close_the_loops_and_start_at_q0(double_watt_page):
     clips = {a["path"]: a["clip"] for a in anims[0]["animations"]}
     g = linkage_geometry(m)
     G0 = body_placements(g, m, m.configuration())
-    for k, mo in enumerate(ms.motions):
-        folder = "/meshcat/pinlocal/motions/" + mo.label.replace(" ", "_")
+    groups, _ = motion_groups(ms)
+    assert len(groups) == 1            # the cusp: both half-branches are one curve through q0
+    for grp in groups:
+        folder = "/meshcat/pinlocal/motions/" + grp.label
         # the body placements of every frame, as the viewer will set them
         tracks = {}
         for i, b in enumerate(g.bodies):
@@ -148,7 +151,8 @@ def test_animation_frames_close_the_loops_and_start_at_q0(double_watt_page):
             quat = next(t for t in clip["tracks"] if t["name"] == ".quaternion")["keys"]
             tracks[i] = [(np.array(p["value"]), np.array(qq["value"])) for p, qq in zip(pos, quat)]
         frames = len(tracks[0])
-        assert frames == 2 * (len(mo.q) - 1)          # out and back
+        # out and back along each of the two half-branches
+        assert frames == sum(2 * (len(ms.motions[i].q) - 1) for i in grp.members)
         for i in tracks:
             np.testing.assert_allclose(tracks[i][0][0], G0[i][:3, 3], atol=1e-12)   # starts at q0
         for f in range(frames):
@@ -163,8 +167,8 @@ def test_animation_frames_close_the_loops_and_start_at_q0(double_watt_page):
             for j, (a, b) in enumerate(g.joint_bodies):
                 pa = T[a][0] @ g.anchors[j] + T[a][1]
                 pb = T[b][0] @ g.anchors[j] + T[b][1]
-                assert np.linalg.norm(pa - pb) < 1e-7, (mo.label, f, m.joint_names[j])
-        assert max(m.closure_residual(q) for q in mo.q) < 1e-9
+                assert np.linalg.norm(pa - pb) < 1e-7, (grp.label, f, m.joint_names[j])
+        assert max(m.closure_residual(q) for q in grp.frames) < 1e-9
 
 
 def _browser():
@@ -305,8 +309,9 @@ def test_draw_configurations_of_the_two_cusp_half_branches(tmp_path):
         draw_configurations(_model("bennett"), [np.zeros(4)], ["x"], str(tmp_path / "b.png"))
 
 
-CORPUS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "..", "shared", "corpus",
-                      "example-parallel-robots", "5bar_linkage", "robot.urdf")
+from conftest import SHARED_CORPUS
+
+CORPUS = os.path.join(SHARED_CORPUS, "5bar_linkage", "robot.urdf")
 
 
 @pytest.mark.skipif(not os.path.exists(CORPUS), reason="robot corpus not available")

@@ -2,32 +2,41 @@
 
 Scene tree (all under ``/pinlocal``)::
 
-    linkage/<body>/...          the linkage at q0 (bars, joint cylinders/boxes, joint labels)
-    motions/<label>/<body>/...  one translucent copy per candidate motion, animated
+    linkage/<body>/...          the linkage at q0 (bars, joint cylinders/boxes)
+    labels/<joints>             joint labels (joints at one place share one label)
+    motions/<A|B|...>/<body>/   one translucent copy per curve of V through q0, animated
 
-Each candidate motion (:func:`pinlocal.motions.candidate_motions`: a real
-half-branch of V, or at a regular point a direction of a basis of ker J with
-either sign) is a copy of the linkage animated along configurations traced on
-the TRUE c-space (predictor from the branch, Newton corrector onto
-``f_l = I``), out from q0 and back.  All motions play together in one meshcat
-animation; each is a folder of the scene tree, so it can be shown or hidden
-on its own in meshcat's "Scene" controls.  The legend (model, rank, type,
-what each motion moves) is an HTML overlay of the static page, and is
-printed on stderr when serving.
+The candidate motions (:func:`pinlocal.motions.candidate_motions`) are shown
+as curves (:func:`pinlocal.viz.groups.motion_groups`): a smooth branch
+through q0 (two opposite half-branches), a cusp curve, a single half-branch,
+or at a regular point a kernel direction in both senses.  Each copy moves
+along configurations traced on the TRUE c-space (Newton corrector onto
+``f_l = I``): from q0 out along one half-branch, back through q0 and out
+along the other.  ONE curve is shown at a time (distinct colours, never a
+repeat); the legend of the static page has a radio button per curve, and
+meshcat's "Scene" controls show/hide any folder.
 
-Joint labels: the joint name, with ``*`` when the joint's variable is in the
-support of ``ker J(q0)`` (its column of J takes part in a linear dependency,
-so it can move to first order); joints without ``*`` are locked to first
-order.  Their cylinders are orange (``*``) or dark grey.
+Joint colours: magenta = the singular part (:func:`pinlocal.singular_part.singular_part`,
+joints taking part in the rank drop ``rank J < d_max``), orange = in the
+support of ``ker J(q0)`` (label with ``*``: can move to first order), dark
+grey = locked to first order.  The legend says what kind of point q0 is.
+
+The camera is fitted to the bounding box of the linkage over all traced
+motions (:func:`pinlocal.viz.primitives.fit_view`), labels are placed without
+overlaps in the view plane (:func:`pinlocal.viz.primitives.place_labels`).
 
 Robots read from URDF/MJCF (``Mechanism.robot`` holding a Pinocchio model
 with visual geometry) are drawn with their own meshes through Pinocchio's
-meshcat visualizer when the loader provides them; otherwise generated geometry.
+meshcat visualizer; otherwise generated geometry.
 
 The static page (``--html``) is meshcat's own ``Visualizer.static_html()``:
 the viewer's JavaScript inlined and every scene command embedded as a
 ``data:`` URI.  :func:`network_references` lists any ``http(s)`` reference
 other than XML namespace identifiers (which browsers never fetch).
+
+In a notebook: ``IPython.display.HTML(scene_iframe(mech))`` (or
+``build_scene(vis, ...)`` on your own ``meshcat.Visualizer`` /
+``pinocchio.visualize.MeshcatVisualizer().viewer``).
 """
 from __future__ import annotations
 
@@ -46,16 +55,19 @@ import numpy as np
 from ..errors import ModelError
 from ..mechanism import Mechanism
 from ..motions import MotionSet, candidate_motions
+from ..singular_part import SingularPart, singular_part
+from . import primitives as pr
 from .geometry import LinkageGeometry, body_placements, joint_lines, linkage_geometry
+from .groups import MotionGroup, motion_groups, point_kind
 
-__all__ = ["build_scene", "scene_html", "network_references", "show_command", "SceneInfo"]
+__all__ = ["build_scene", "scene_html", "scene_iframe", "network_references", "show_command", "SceneInfo"]
 
-_BODY_COLORS = [0x4c72b0, 0x55a868, 0x8172b2, 0xccb974, 0x64b5cd, 0x8c8c8c, 0xdd8452, 0x937860, 0xda8bc3]
-_MOTION_COLORS = [0xd62728, 0x1f77b4, 0x2ca02c, 0x9467bd, 0xff7f0e, 0x17becf, 0xe377c2, 0xbcbd22]
-_GROUND_COLOR = 0x7f7f7f
-_SHOWN = 4            # motions visible when the page opens (the others are listed and can be ticked)
+# the linkage at q0 in quiet tones, so that the coloured copy of the shown curve stands out
+_BODY_COLORS = [0xb8c4d0, 0xc8bca8, 0xb4c8b8, 0xc4b8c8, 0xd0c8b0]
+_GROUND_COLOR = 0x6a6a6a
 _MOBILE_JOINT = 0xff8800
 _LOCKED_JOINT = 0x333333
+_GHOST_OPACITY = 0.6
 
 # XML namespace identifiers are names, not locations: browsers never fetch them
 _NAMESPACES = ("http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg", "http://www.w3.org/1998/Math/MathML",
@@ -64,17 +76,39 @@ _NAMESPACES = ("http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg", "ht
 
 @dataclass(frozen=True)
 class SceneInfo:
-    """What a scene shows (returned by :func:`build_scene`)."""
+    """What a scene shows (returned by :func:`build_scene`).
+
+    Attributes
+    ----------
+    motions : MotionSet
+    mobile_joints : list of int
+        Joints in the support of ``ker J(q0)``.
+    singular_joints : list of int
+        The singular part (drawn in :data:`pinlocal.viz.primitives.HIGHLIGHT`).
+    groups : list of MotionGroup
+        The curves shown, in legend order; ``paths[k]`` is the scene folder of ``groups[k]``.
+    paths : list of str
+        Scene-tree folders of the curves; only ``paths[0]`` is visible initially.
+    colors : list of int
+        Colour of each curve (pairwise distinct).
+    legend : list of (str, int or None)
+        Lines of text, with the colour of the curve they describe.
+    overlay : str
+        The HTML legend with the curve selector (inserted by :func:`scene_html`).
+    view : View
+        The fitted camera.
+    """
 
     motions: MotionSet | None
     mobile_joints: list[int]
-    paths: list[str]                      # scene-tree folders of the motions
-    legend: list[tuple[str, int | None]]  # lines of text, with the colour of the motion they describe
+    singular_joints: list[int]
+    groups: list[MotionGroup]
+    paths: list[str]
+    colors: list[int]
+    legend: list[tuple[str, int | None]]
+    overlay: str
+    view: pr.View
 
-
-# --------------------------------------------------------------------------
-# meshcat elements missing from meshcat-python 0.3.2 (the viewer supports them)
-# --------------------------------------------------------------------------
 
 def _meshcat():
     try:
@@ -87,45 +121,8 @@ def _meshcat():
     return meshcat, mg, mtf
 
 
-def _text_sprite(text: str, font_size: int = 40):
-    """A camera-facing text label: a three.js Sprite with the viewer's ``_text`` canvas texture."""
-    _, mg, _ = _meshcat()
-
-    class TextTexture(mg.Texture):
-        def __init__(self, text, font_size=40, font_face="sans-serif"):
-            super().__init__()
-            self.text, self.font_size, self.font_face = text, font_size, font_face
-
-        def lower(self, object_data):
-            return {"uuid": self.uuid, "type": "_text", "text": self.text,
-                    "font_size": self.font_size, "font_face": self.font_face}
-
-    class SpriteMaterial(mg.GenericMaterial):
-        _type = "SpriteMaterial"
-
-    class Sprite(mg.Object):
-        _type = "Sprite"
-
-    return Sprite(mg.Box([1, 1, 1]), SpriteMaterial(map=TextTexture(text, font_size), transparent=True))
-
-
-def _segment_transform(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Transform taking a y-axis cylinder centred at 0 (three.js convention) onto segment ``a b``."""
-    d = b - a
-    L = float(np.linalg.norm(d))
-    y = d / L
-    ref = np.array([1.0, 0.0, 0.0]) if abs(y[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
-    x = np.cross(y, ref)
-    x /= np.linalg.norm(x)
-    z = np.cross(x, y)
-    T = np.eye(4)
-    T[:3, 0], T[:3, 1], T[:3, 2] = x, y, z
-    T[:3, 3] = (a + b) / 2
-    return T
-
-
 # --------------------------------------------------------------------------
-# drawing
+# generated geometry of screw models
 # --------------------------------------------------------------------------
 
 def _overlap(a, b, c, d, eps: float) -> bool:
@@ -165,72 +162,102 @@ def _layers(geom: LinkageGeometry, radius: float) -> np.ndarray:
     return off
 
 
-def _sizes(geom: LinkageGeometry) -> tuple[float, float]:
-    """Bar radius and label size: a fraction of the linkage size, capped by the typical link length."""
+def _bar_radius(geom: LinkageGeometry) -> float:
+    """Bar radius: a fraction of the linkage size, capped by the typical link length."""
     lengths = [float(np.linalg.norm(geom.anchors[a] - geom.anchors[b])) for _, a, b in joint_lines(geom)]
     typical = float(np.median(lengths)) if lengths else geom.scale
-    return min(0.025 * geom.scale, 0.08 * typical), min(0.32 * geom.scale, 1.2 * typical)
+    return min(0.025 * geom.scale, 0.08 * typical)
 
 
-def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile: set[int],
-                  color: int | None = None, opacity: float = 1.0, labels: bool = True) -> None:
-    """Bars, joints and labels of every body under ``root/<body>`` (reference geometry)."""
-    _, mg, mtf = _meshcat()
-    r, S = _sizes(geom)
+def _joint_color(j: int, mobile: set[int], singular: set[int]) -> int:
+    return pr.HIGHLIGHT if j in singular else (_MOBILE_JOINT if j in mobile else _LOCKED_JOINT)
+
+
+def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile: set[int], singular: set[int],
+                  color: int | None = None, opacity: float = 1.0) -> None:
+    """Bars and joints of every body under ``root/<body>`` (reference geometry)."""
+    r = _bar_radius(geom)
     off = _layers(geom, r)
-
-    def mat(c):
-        return mg.MeshPhongMaterial(color=c if color is None else color, opacity=opacity,
-                                    transparent=opacity < 1)
-
     for k, (i, a, b) in enumerate(joint_lines(geom)):
         body = geom.bodies[i]
-        pa, pb = geom.anchors[a] + off[i], geom.anchors[b] + off[i]
         c = _GROUND_COLOR if body.ground else _BODY_COLORS[i % len(_BODY_COLORS)]
-        node = vis[f"{root}/{body.name}/bar_{k}"]
-        node.set_object(mg.Cylinder(float(np.linalg.norm(pb - pa)), r * (0.6 if body.ground else 1.0)), mat(c))
-        node.set_transform(_segment_transform(pa, pb))
+        pr.bar(vis[f"{root}/{body.name}/bar_{k}"], geom.anchors[a] + off[i], geom.anchors[b] + off[i],
+               r * (0.6 if body.ground else 1.0), c if color is None else color, opacity)
     for j, joint in enumerate(mech.joints):
         A, B = geom.joint_bodies[j]
-        c = _MOBILE_JOINT if j in mobile else _LOCKED_JOINT
         p, e = geom.anchors[j], geom.axes[j]
+        c = _joint_color(j, mobile, singular) if color is None else color
         node = vis[f"{root}/{geom.bodies[A].name}/joint_{joint.name}"]
         if joint.type == "prismatic":
-            T = _segment_transform(p - 0.12 * geom.scale * e, p + 0.12 * geom.scale * e)
-            node.set_object(mg.Box([2.2 * r, 0.24 * geom.scale, 2.2 * r]), mat(c))
+            pr.joint_marker(node, p, e, "prismatic", r, 0.24 * geom.scale, c, opacity)
         else:
             lo = min(float(off[A] @ e), float(off[B] @ e)) - 2 * r
             hi = max(float(off[A] @ e), float(off[B] @ e)) + 2 * r
-            T = _segment_transform(p + lo * e, p + hi * e)
-            node.set_object(mg.Cylinder(hi - lo, 1.7 * r), mat(c))
-        node.set_transform(T)
-        if labels:
-            lab = vis[f"{root}/{geom.bodies[A].name}/label_{joint.name}"]
-            lab.set_object(_text_sprite(joint.name + ("*" if j in mobile else "")))
-            side = np.cross(e, [0.0, 0.0, 1.0]) if abs(e[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
-            side = side / np.linalg.norm(side)
-            pos = p + off[B] + 0.09 * geom.scale * side + 3 * r * e
-            lab.set_transform(mtf.translation_matrix(pos) @ np.diag([S, S, S, 1.0]))
+            pr.joint_marker(node, p + 0.5 * (lo + hi) * e, e, "revolute", 1.7 * r, hi - lo, c, opacity)
 
 
-def _set_camera(vis, geom: LinkageGeometry) -> None:
-    """Centre the linkage at the origin (the orbit target) and look at it from its normal."""
-    _, _, mtf = _meshcat()
-    centre = geom.anchors.mean(axis=0) if len(geom.anchors) else np.zeros(3)
-    vis["pinlocal"].set_transform(mtf.translation_matrix(-centre))
-    d = 0.95 * geom.scale
+def _joint_points(mech: Mechanism, geom: LinkageGeometry, q: np.ndarray) -> np.ndarray:
+    """World positions of the joint anchors at ``q`` (each carried by its first body), shape (n, 3)."""
+    G = body_placements(geom, mech, q)
+    return np.array([G[geom.joint_bodies[j][0]][:3, :3] @ geom.anchors[j] + G[geom.joint_bodies[j][0]][:3, 3]
+                     for j in range(mech.n)]).reshape(-1, 3)
+
+
+def _view_direction(geom: LinkageGeometry) -> np.ndarray:
     if geom.normal is not None and abs(geom.normal[2]) > 0.9:
-        view = np.array([0.0, -0.3, 1.0])            # planar in xy: from above, slightly tilted
-    elif geom.normal is not None:
-        view = geom.normal + np.array([0.0, 0.0, 0.3])
-    else:
-        view = np.array([0.6, -1.0, 0.7])
-    view = d * view / np.linalg.norm(view)
-    # the camera lives in meshcat's y-up "rotated" frame: (x, y, z)_world -> (x, z, -y)
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(view[0]), float(view[2]), float(-view[1])])
-    vis["/Grid"].set_property("visible", False)
-    vis["/Axes"].set_property("visible", False)
+        return np.array([0.0, -0.35, 1.0])          # planar in xy: from above, slightly tilted
+    if geom.normal is not None:
+        return geom.normal + np.array([0.0, 0.0, 0.3])
+    return np.array([0.6, -1.0, 0.7])
 
+
+# --------------------------------------------------------------------------
+# labels
+# --------------------------------------------------------------------------
+
+def _label_groups(points: np.ndarray, names: Sequence[str], mobile: set[int], tol: float
+                  ) -> list[tuple[list[int], str]]:
+    """Joints at one place share one label ``"1*, 3*"`` (``*``: in supp ker J)."""
+    out: list[tuple[list[int], str]] = []
+    for j, p in enumerate(points):
+        for js, _ in out:
+            if np.linalg.norm(points[js[0]] - p) <= tol:
+                js.append(j)
+                break
+        else:
+            out.append(([j], ""))
+    return [(js, _compact([names[j] + ("*" if j in mobile else "") for j in js])) for js, _ in out]
+
+
+def _compact(labels: list[str]) -> str:
+    """``["free1_rod1*", "free1_rod2*"]`` -> ``"free1_rod1*/2*"``: one shared prefix, written once."""
+    if len(labels) == 1:
+        return labels[0]
+    k = len(os.path.commonprefix(labels))
+    while k and labels[0][k - 1].isdigit():      # never split a number
+        k -= 1
+    if k < 3:
+        return ", ".join(labels)
+    return labels[0] + "/" + "/".join(t[k:] for t in labels[1:])
+
+
+def _draw_labels(vis, points: np.ndarray, names: Sequence[str], mobile: set[int], view: pr.View,
+                 height: float, clearance: float) -> list[tuple[list[int], str, np.ndarray]]:
+    groups = _label_groups(points, names, mobile, 1e-6 * max(view.radius, 1e-12))
+    anchors = np.array([points[js[0]] for js, _ in groups]).reshape(-1, 3)
+    where = pr.place_labels(anchors, [t for _, t in groups], view.right, view.up, height, obstacles=points,
+                            clearance=clearance)
+    out = []
+    for (js, text), pos in zip(groups, where):
+        key = "_".join(names[j] for j in js)
+        pr.text_label(vis[f"pinlocal/labels/{key}"], text, pos, height, up=view.up)
+        out.append((js, text, pos))
+    return out
+
+
+# --------------------------------------------------------------------------
+# robots with their own meshes
+# --------------------------------------------------------------------------
 
 def _robot_visuals(mech: Mechanism):
     """``(robot, visual_model)`` when the mechanism is a robot with mesh geometry, else None."""
@@ -247,158 +274,165 @@ def _robot_visuals(mech: Mechanism):
     return robot, vm
 
 
-def _robot_scene(vis, robot, vm, q0: np.ndarray, motions: MotionSet, anim) -> None:
-    """The robot's own meshes through Pinocchio's meshcat visualizer; motions as coloured copies."""
-    import warnings
-
-    import pinocchio as pin
-    from pinocchio.visualize import MeshcatVisualizer
-
-    def loaded(root: str, color=None):
-        viz = MeshcatVisualizer(robot.model, None, vm)
-        viz.initViewer(viewer=vis)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            viz.loadViewerModel(rootNodeName=root, visual_color=color)
-        return viz
-
-    viz = loaded("pinlocal/linkage")
-    viz.display(robot.pin_configuration(q0))
-    for k, mo in enumerate(motions.motions):
-        c = _MOTION_COLORS[k % len(_MOTION_COLORS)]
-        rgba = [((c >> 16) & 255) / 255, ((c >> 8) & 255) / 255, (c & 255) / 255, 0.55]
-        folder = f"pinlocal/motions/{mo.label.replace(' ', '_')}"
-        ghost = loaded(folder, rgba)
-        ghost.display(robot.pin_configuration(q0))
-        frames = list(range(len(mo.q))) + list(range(len(mo.q) - 2, 0, -1))
-        for f, row in enumerate(frames):
-            pin.forwardKinematics(ghost.model, ghost.data, robot.pin_configuration(mo.q[row]))
-            pin.updateGeometryPlacements(ghost.model, ghost.data, ghost.visual_model, ghost.visual_data)
-            with anim.at_frame(vis, f) as frame:
-                for gid, obj in enumerate(ghost.visual_model.geometryObjects):
-                    T = ghost.visual_data.oMg[gid].homogeneous.copy()
-                    T[:3, :3] = T[:3, :3] @ np.diag(obj.meshScale)
-                    frame[ghost.getViewerNodeName(obj, pin.GeometryType.VISUAL)].set_transform(T)
-
-
-def _robot_labels(vis, m: Mechanism, q0: np.ndarray, mobile: set[int]) -> None:
-    """Joint names (``*``: in supp ker J) at the joints' places at q0, from the screws."""
-    _, _, mtf = _meshcat()
-    geom = linkage_geometry(m)
-    G = body_placements(geom, m, q0)
-    _, S = _sizes(geom)
-    for j, joint in enumerate(m.joints):
-        a = geom.joint_bodies[j][0]
-        p = G[a][:3, :3] @ geom.anchors[j] + G[a][:3, 3]
-        node = vis[f"pinlocal/labels/{joint.name}"]
-        node.set_object(_text_sprite(joint.name + ("*" if j in mobile else ""), 28))
-        node.set_transform(mtf.translation_matrix(p) @ np.diag([S, S, S, 1.0]))
-
-
-def _robot_camera(vis, robot, vm, q0: np.ndarray) -> None:
+def _robot_points(robot, vm, configurations: Sequence[np.ndarray]) -> np.ndarray:
+    """Corners of every visual's local bounding box at the configurations (for the camera)."""
     import pinocchio as pin
     data = robot.model.createData()
     gdata = pin.GeometryData(vm)
-    pin.forwardKinematics(robot.model, data, robot.pin_configuration(q0))
-    pin.updateGeometryPlacements(robot.model, data, vm, gdata)
-    P = np.array([gdata.oMg[i].translation for i in range(len(vm.geometryObjects))])
-    d = 2.5 * max(float(np.max(np.ptp(P, axis=0))) if len(P) > 1 else 0.0, 0.1)
-    _, _, mtf = _meshcat()
-    vis["pinlocal"].set_transform(mtf.translation_matrix(-P.mean(axis=0)))
-    view = d * np.array([0.6, -1.0, 0.5]) / np.linalg.norm([0.6, -1.0, 0.5])
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(view[0]), float(view[2]), float(-view[1])])
-    vis["/Grid"].set_property("visible", False)
+    boxes = []
+    for obj in vm.geometryObjects:
+        try:
+            obj.geometry.computeLocalAABB()
+            lo, hi = np.array(obj.geometry.aabb_local.min_), np.array(obj.geometry.aabb_local.max_)
+        except Exception:   # noqa: BLE001 - a primitive without a local box: its origin only
+            lo = hi = np.zeros(3)
+        boxes.append(np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]))
+    pts = []
+    for q in configurations:
+        pin.forwardKinematics(robot.model, data, robot.pin_configuration(q))
+        pin.updateGeometryPlacements(robot.model, data, vm, gdata)
+        for g, B in enumerate(boxes):
+            M = gdata.oMg[g]
+            pts.append(B @ M.rotation.T + M.translation)
+    return np.vstack(pts)
 
+
+def _robot_copy(vis, robot, vm, root: str, color=None):
+    import warnings
+
+    from pinocchio.visualize import MeshcatVisualizer
+    viz = MeshcatVisualizer(robot.model, None, vm)
+    viz.initViewer(viewer=vis)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        viz.loadViewerModel(rootNodeName=root, visual_color=color)
+    return viz
+
+
+def _robot_tracks(vis, ghost, robot, frames: np.ndarray, anim) -> None:
+    import pinocchio as pin
+    for f, q in enumerate(frames):
+        pin.forwardKinematics(ghost.model, ghost.data, robot.pin_configuration(q))
+        pin.updateGeometryPlacements(ghost.model, ghost.data, ghost.visual_model, ghost.visual_data)
+        with anim.at_frame(vis, f) as frame:
+            for gid, obj in enumerate(ghost.visual_model.geometryObjects):
+                T = ghost.visual_data.oMg[gid].homogeneous.copy()
+                T[:3, :3] = T[:3, :3] @ np.diag(obj.meshScale)
+                frame[ghost.getViewerNodeName(obj, pin.GeometryType.VISUAL)].set_transform(T)
+
+
+# --------------------------------------------------------------------------
+# the scene
+# --------------------------------------------------------------------------
 
 def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions: MotionSet | None = None,
-                fps: int = 24) -> SceneInfo:
-    """Draw the linkage at ``q`` and animate its candidate motions in a meshcat ``Visualizer``.
+                fps: int = 24, singular: SingularPart | None = None) -> SceneInfo:
+    """Draw the linkage at ``q`` and animate the curves of its candidate motions in a meshcat ``Visualizer``.
 
     Parameters
     ----------
     vis : meshcat.Visualizer
+        Any visualizer: one of :func:`scene_html`, your own, or the ``.viewer`` of a
+        Pinocchio ``MeshcatVisualizer``.  Everything is drawn under ``/pinlocal``.
     mech : Mechanism
     q : array_like (n,), optional
         Configuration shown (default ``mech.q0``); it must close the loops.
     motions : MotionSet, optional
         From :func:`pinlocal.motions.candidate_motions` (computed if None).
     fps : int
-        Animation frame rate; each motion plays out along its traced configurations and back.
+        Animation frame rate.
+    singular : SingularPart, optional
+        The singular joints to highlight (computed by :func:`pinlocal.singular_part.singular_part` if None).
 
     Returns
     -------
     SceneInfo
     """
-    meshcat, mg, mtf = _meshcat()
+    meshcat, _, _ = _meshcat()
     m = mech.substituted() if mech.parameters else mech
     q0 = m.configuration(q)
     m.require_closed(q0)
     if motions is None:
         motions = candidate_motions(m, q0)
+    if singular is None:
+        singular = singular_part(m, q0)
     N = motions.kernel
     mobile = {j for j in range(m.n) if N.shape[1] and float(np.max(np.abs(N[j]))) > 1e-8}
+    sing = set(singular.joints)
+    groups, skipped = motion_groups(motions)
+    colors = pr.palette(len(groups))
+    paths = [f"pinlocal/motions/{g.label}" for g in groups]
     vis["pinlocal"].delete()
     anim = meshcat.animation.Animation(default_framerate=fps)
+    geom = linkage_geometry(m)
+    every = np.vstack([q0[None, :]] + [g.frames for g in groups])
     robot = _robot_visuals(mech)
     if robot is not None:
-        _robot_camera(vis, robot[0], robot[1], q0)
-        _robot_scene(vis, robot[0], robot[1], q0, motions, anim)
-        _robot_labels(vis, m, q0, mobile)
-        return _finish(vis, m, motions, anim, mobile,
-                       [f"pinlocal/motions/{mo.label.replace(' ', '_')}" for mo in motions.motions])
-    geom = linkage_geometry(m)
-    _set_camera(vis, geom)
-    _draw_linkage(vis, geom, m, "pinlocal/linkage", mobile)
-    G0 = body_placements(geom, m, q0)
-    for i, b in enumerate(geom.bodies):
-        vis[f"pinlocal/linkage/{b.name}"].set_transform(G0[i])
-
-    paths = []
-    for k, mo in enumerate(motions.motions):
-        color = _MOTION_COLORS[k % len(_MOTION_COLORS)]
-        folder = f"pinlocal/motions/{mo.label.replace(' ', '_')}"
-        paths.append(folder)
-        _draw_linkage(vis, geom, m, folder, mobile, color=color, opacity=0.55, labels=False)
-        frames = list(range(len(mo.q))) + list(range(len(mo.q) - 2, 0, -1))   # out and back
-        for f, row in enumerate(frames):
-            G = body_placements(geom, m, mo.q[row])
-            with anim.at_frame(vis, f) as frame:
-                for i, b in enumerate(geom.bodies):
-                    frame[f"{folder}/{b.name}"].set_transform(G[i])
+        rb, vm = robot
+        view = pr.fit_view(_robot_points(rb, vm, every[:: max(1, len(every) // 40)]), _view_direction(geom))
+        pr.apply_view(vis, view)
+        _robot_copy(vis, rb, vm, "pinlocal/linkage").display(rb.pin_configuration(q0))
+        for g, c, path in zip(groups, colors, paths):
+            ghost = _robot_copy(vis, rb, vm, path, [*pr.rgb(c), _GHOST_OPACITY])
+            ghost.display(rb.pin_configuration(q0))
+            _robot_tracks(vis, ghost, rb, g.frames, anim)
+        _robot_joint_marks(vis, m, geom, q0, mobile, sing, view)
+    else:
+        view = pr.fit_view(np.vstack([_joint_points(m, geom, x) for x in every]), _view_direction(geom))
+        pr.apply_view(vis, view)
+        _draw_linkage(vis, geom, m, "pinlocal/linkage", mobile, sing)
+        G0 = body_placements(geom, m, q0)
         for i, b in enumerate(geom.bodies):
-            vis[f"{folder}/{b.name}"].set_transform(G0[i])
-    return _finish(vis, m, motions, anim, mobile, paths)
-
-
-def _finish(vis, m: Mechanism, motions: MotionSet, anim, mobile: set[int], paths: list[str]) -> SceneInfo:
-    """Legend lines and the animation of all motions."""
-    legend_lines = [f"{m.name}", f"rank J = {motions.rank} of n = {m.n};  * : joint in supp ker J"]
-    legend_colors: list[int | None] = [None, None]
-    if motions.type:
-        legend_lines.append(f"type: {motions.type}, local DOF {motions.local_dof}")
-        legend_colors.append(None)
-    if motions.note:
-        legend_lines.append(motions.note)
-        legend_colors.append(None)
-    for k, mo in enumerate(motions.motions):
-        color = _MOTION_COLORS[k % len(_MOTION_COLORS)]
-        mj = mo.moving_joints()
-        moving = (",".join(m.joints[j].name for j in mj) if len(mj) <= 12
-                  else f"{len(mj)} of {m.n} joints")
-        legend_lines.append(f"{mo.label}{'' if mo.smooth is None else (' smooth' if mo.smooth else ' non-smooth')}"
-                            f": moves {moving}")
-        legend_colors.append(color)
-    if not motions.motions:
-        legend_lines.append("no candidate motion (isolated or not traceable)")
-        legend_colors.append(None)
-    for path in paths[_SHOWN:]:
+            vis[f"pinlocal/linkage/{b.name}"].set_transform(G0[i])
+        for g, c, path in zip(groups, colors, paths):
+            _draw_linkage(vis, geom, m, path, mobile, sing, color=c, opacity=_GHOST_OPACITY)
+            for i, b in enumerate(geom.bodies):
+                vis[f"{path}/{b.name}"].set_transform(G0[i])
+                pr.track(anim, vis, f"{path}/{b.name}", [body_placements(geom, m, x)[i] for x in g.frames])
+    marker = 1.7 * _bar_radius(geom) if robot is None else 0.03 * view.radius
+    _draw_labels(vis, _joint_points(m, geom, q0), m.joint_names, mobile, view, 0.06 * view.radius, marker)
+    for path in paths[1:]:
         vis[path].set_property("visible", False)
-    if len(paths) > _SHOWN:
-        legend_lines.append(f"motions after the first {_SHOWN} are hidden: tick them under Scene")
-        legend_colors.append(None)
-    if motions.motions:
+    if groups:
         vis.set_animation(anim, play=True, repetitions=100000)
-    return SceneInfo(motions, sorted(mobile), paths, list(zip(legend_lines, legend_colors)))
+    legend, overlay = _legend(m, motions, groups, colors, skipped, mobile, sing, singular)
+    return SceneInfo(motions, sorted(mobile), sorted(sing), groups, paths, colors, legend,
+                     overlay + pr.selector_script(paths), view)
+
+
+def _robot_joint_marks(vis, m: Mechanism, geom: LinkageGeometry, q0: np.ndarray, mobile: set[int],
+                       sing: set[int], view: pr.View) -> None:
+    """Small spheres at the joints of a robot drawn with its meshes (colour: singular / mobile / locked)."""
+    P = _joint_points(m, geom, q0)
+    for j, p in enumerate(P):
+        pr.sphere(vis[f"pinlocal/joints/{m.joint_names[j]}"], p, 0.03 * view.radius, _joint_color(j, mobile, sing))
+
+
+def _legend(m: Mechanism, motions: MotionSet, groups: list[MotionGroup], colors: list[int], skipped: list[str],
+            mobile: set[int], sing: set[int], singular: SingularPart) -> tuple[list, str]:
+    """Legend lines (text, colour) and the HTML overlay with one radio button per curve."""
+    names = m.joint_names
+
+    def joints(js) -> str:
+        js = sorted(js)
+        return ",".join(names[j] for j in js) if len(js) <= 12 else f"{len(js)} of {m.n} joints"
+
+    rows: list[tuple[str, int | None]] = [(point_kind(motions), None),
+                                          (f"rank J = {motions.rank} of n = {m.n}; * = joint in supp ker J "
+                                           f"(orange)", None)]
+    if sing:
+        rows.append((f"magenta: singular part, rank drop {singular.defect} "
+                     f"(joints {joints(sing)})", pr.HIGHLIGHT))
+    if motions.note:
+        rows.append((motions.note, None))
+    rows.extend((t, None) for t in skipped)
+    if not groups:
+        rows.append(("no motion to show (isolated point, or nothing could be traced)", None))
+    selector = [(f"{g.label}: {g.kind}; moves {joints(g.moving)}", c) for g, c in zip(groups, colors)]
+    footer = ("one curve at a time: pick it here (or Open Controls -> Scene -> pinlocal -> motions); "
+              "Animations: play, pause, time") if groups else ""
+    overlay = pr.legend_html(rows, title=m.name, footer=footer, selector=selector)
+    return [(m.name, None)] + rows + selector, overlay
 
 
 # --------------------------------------------------------------------------
@@ -432,25 +466,12 @@ def _visualizer(quiet: bool = False):
             proc.wait()
 
 
-def _legend_html(legend: list[tuple[str, int | None]]) -> str:
-    """A small fixed overlay with the legend (plain HTML, inline style)."""
-    rows = []
-    for text, c in legend:
-        sw = (f'<span style="display:inline-block;width:10px;height:10px;margin-right:6px;'
-              f'background:#{c:06x}"></span>' if c is not None else "")
-        rows.append(f"<div>{sw}{_html.escape(text)}</div>")
-    return ('<div id="pinlocal-legend" style="position:absolute;left:8px;top:8px;z-index:10;'
-            'font:13px sans-serif;background:rgba(255,255,255,0.85);padding:6px 8px;border-radius:4px;'
-            'pointer-events:none">' + "".join(rows) +
-            '<div style="color:#555;margin-top:4px">Open Controls &rarr; Scene &rarr; pinlocal &rarr; motions: '
-            'show/hide each motion; Animations: play, pause, time</div></div>')
-
-
 def scene_html(mech: Mechanism, q: Sequence[float] | None = None, motions: MotionSet | None = None,
                **options) -> str:
     """The self-contained static meshcat page of :func:`build_scene` (no network references).
 
-    The legend of :class:`SceneInfo` is added as an HTML overlay.
+    The legend of :class:`SceneInfo` (kind of point, singular part, one radio
+    button per curve) is added as an HTML overlay.
 
     Raises
     ------
@@ -459,14 +480,22 @@ def scene_html(mech: Mechanism, q: Sequence[float] | None = None, motions: Motio
     """
     with _visualizer(quiet=True) as vis:
         info = build_scene(vis, mech, q, motions, **options)
-        html = vis.static_html()
-    k = html.rfind("</body>")
-    if k >= 0:
-        html = html[:k] + _legend_html(info.legend) + html[k:]
+        html = pr.static_page(vis, info.overlay)
     refs = network_references(html)
     if refs:
         raise RuntimeError(f"static page refers to network resources: {refs[:3]}")
     return html
+
+
+def scene_iframe(mech: Mechanism, q: Sequence[float] | None = None, motions: MotionSet | None = None,
+                 height: int = 520, **options) -> str:
+    """:func:`scene_html` as one ``<iframe srcdoc=...>`` for a notebook cell (``IPython.display.HTML``).
+
+    The page runs in its own frame, so several scenes in one notebook do not interfere.
+    """
+    page = scene_html(mech, q, motions, **options)
+    return (f'<iframe srcdoc="{_html.escape(page, quote=True)}" style="width:100%;height:{int(height)}px;'
+            'border:1px solid #ddd" sandbox="allow-scripts"></iframe>')
 
 
 def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
