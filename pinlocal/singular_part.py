@@ -24,8 +24,9 @@ from typing import Sequence
 
 import numpy as np
 
-from .local import DEFAULT_TOL, _float_rank
+from .linalg import numerical_rank
 from .mechanism import Mechanism
+from .tolerances import DEFAULT_TOL
 
 __all__ = ["SingularPart", "singular_part"]
 
@@ -61,8 +62,8 @@ def singular_part(mechanism: Mechanism, q: Sequence[float] | None = None, *, sam
     def defect(cols: list[int]) -> int:
         if not cols:
             return 0
-        rg = max(_float_rank(G[:, cols], tol)[0] for G in generic)
-        return rg - _float_rank(J0[:, cols], tol)[0]
+        rg = max(numerical_rank(G[:, cols], tol) for G in generic)
+        return rg - numerical_rank(J0[:, cols], tol)
 
     every = list(range(m.n))
     total = defect(every)
