@@ -11,6 +11,7 @@ Public API (mirrors the command line)::
     m = pinlocal.load("models/four_bar.toml")       # TOML, URDF (+ closure YAML), MJCF
     e = pinlocal.expand(m, order=3)                 # seed eqs. dkf, dSk          (pinlocal expand)
     a = pinlocal.analyze(m)                         # SPEC 5.2                     (pinlocal analyze)
+    a = pinlocal.analyze(m, inputs=["1", "5"], outputs=["link2"])   # a.actuation  (--inputs, --outputs)
     d = pinlocal.minor_differentials(m, 3, 3)       # seed eq. dm                  (pinlocal minors)
     r = pinlocal.assemble(robot)                    # closed configuration nearby  (--assemble)
 """
@@ -24,13 +25,14 @@ from .io import load
 from .mechanism import Joint, Loop, Mechanism
 from .assembly import assemble
 from .io.pinocchio import from_pinocchio
-from .analysis import Analysis, Branch, analyze
+from .analysis import Analysis, Branch
+from .actuation import Actuation, analyze
 from .minors import minor_differentials
 
 __version__ = "0.1.0"
 
 __all__ = ["load", "expand", "evaluate", "Expansion", "Mechanism", "Joint", "Loop", "assemble", "from_pinocchio",
-           "analyze", "Analysis", "Branch", "minor_differentials",
+           "analyze", "Analysis", "Branch", "Actuation", "minor_differentials",
            "model_path", "PinlocalError", "ModelError", "NotClosedError", "UnsupportedError"]
 
 _MODELS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "models")

@@ -99,6 +99,7 @@ class Analysis:
     confirmed: bool | None
     notes: list
     tolerances: Tolerances = Tolerances()
+    actuation: Any = None          # pinlocal.actuation.Actuation when inputs are known (SPEC 5.2)
 
 
 # --------------------------------------------------------------------------- ranks
@@ -285,7 +286,8 @@ def analysis_json(a: Analysis) -> dict:
             "branches": [{"tangent": [float(v) for v in b.tangent], "smooth": bool(b.smooth)} for b in a.branches],
             "type": a.type, "singularity": dict(a.singularity),
             "rank_strata": [{"k": k, "local_dimension": dim} for k, dim in a.rank_strata],
-            "tolerances": a.tolerances.as_dict()}
+            "tolerances": a.tolerances.as_dict(),
+            "actuation": a.actuation.json() if a.actuation is not None else None}
 
 
 def _vec(v: np.ndarray) -> str:
@@ -349,6 +351,8 @@ def analysis_text(a: Analysis) -> str:
     if a.confirmed is not None:
         out.append(f"numerical check on the true V (Newton projection): {'passed' if a.confirmed else 'FAILED'}")
     out.extend(f"note: {t}" for t in a.notes)
+    if a.actuation is not None:
+        out.append(a.actuation.text())
     return "\n".join(out)
 
 

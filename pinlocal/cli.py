@@ -112,12 +112,21 @@ def cmd_expand(args: argparse.Namespace) -> int:
     return 0
 
 
+def _names(text: str | None) -> list[str] | None:
+    """``--inputs a,b`` / ``--outputs F,G`` as a list (``None`` when not given)."""
+    if text is None:
+        return None
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from .analysis import analyze, analysis_json, analysis_text
+    from .actuation import analyze
+    from .analysis import analysis_json, analysis_text
     if args.order is not None:
         _positive_order(args, args.order)
     mech, q = load_model(args)
-    result = analyze(mech, q=q, order=args.order, tol=args.tol)
+    result = analyze(mech, q=q, order=args.order, tol=args.tol, inputs=_names(args.inputs),
+                     outputs=_names(args.outputs))
     _emit(args, analysis_json(result) if args.json else {}, lambda: analysis_text(result))
     return 0
 
@@ -162,6 +171,12 @@ def _common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
         p.add_argument("--json", action="store_true", help="print one JSON document")
 
 
+def _actuation_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--inputs", metavar="a,b", help="actuated joints (override the model's name_mot / actuated)")
+    p.add_argument("--outputs", metavar="F,G",
+                   help="output bodies: URDF links or frames, MJCF bodies, TOML body names")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pinlocal", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version="pinlocal 0.1.0")
@@ -177,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("analyze", help="local DOF, branches, singularity type (SPEC 5.2)")
     _common(p)
+    _actuation_flags(p)
     p.add_argument("--order", type=int, default=None, help="approximation order (default: automatic)")
     p.add_argument("--at", metavar="Q", help="analyse at joint values Q (comma separated)")
     p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")

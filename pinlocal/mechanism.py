@@ -92,8 +92,11 @@ class Mechanism:
     description, source : str
         Where the geometry comes from; the file it was read from.
     actuated : tuple of str
-        Names of the actuated joints (robots: the closure YAML's ``name_mot``);
-        informative only, every joint is a variable of the model.
+        Names of the actuated joints (robots: the closure YAML's ``name_mot``; TOML:
+        ``actuated = true``); every joint is still a variable of the model, the actuation
+        analysis (:mod:`pinlocal.actuation`) uses them as inputs.
+    outputs : tuple of str
+        Output bodies for the actuation analysis (closure YAML ``outputs:``); may be empty.
     robot : object or None
         Robots read from URDF/MJCF/Pinocchio: a :class:`pinlocal.io.pinocchio.RobotModel`
         holding the ``pin.Model``, the closures and the map from the joint
@@ -109,6 +112,7 @@ class Mechanism:
     description: str = ""
     source: str = ""
     actuated: tuple[str, ...] = ()
+    outputs: tuple[str, ...] = ()
     robot: object | None = field(default=None, compare=False, repr=False)
 
     # ------------------------------------------------------------------ basic

@@ -23,7 +23,7 @@ from ..screws import helical_screw, prismatic_screw, revolute_screw
 
 __all__ = ["load_toml", "mechanism_from_dict"]
 
-_JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies"}
+_JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies", "actuated"}
 _LOOP_KEYS = {"name", "joints"}
 _TOP_KEYS = {"name", "description", "parameters", "joint", "loop"}
 
@@ -100,6 +100,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         raise ModelError(f"{source}: joint: at least one [[joint]] table is required")
     joints: list[Joint] = []
     names: list[str] = []
+    actuated: list[str] = []
     for k, jr in enumerate(joints_raw):
         where = f"{source}: joint[{k + 1}]"
         if not isinstance(jr, dict):
@@ -160,6 +161,11 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
             if bodies[0] == bodies[1]:
                 raise ModelError(f"{where}.bodies: a joint must connect two different bodies")
             bodies = (bodies[0], bodies[1])
+        act = jr.get("actuated", False)
+        if not isinstance(act, bool):
+            raise ModelError(f"{where}.actuated: expected true or false")
+        if act:
+            actuated.append(jname)
         joints.append(Joint(jname, jtype, tuple(sp.expand(e) for e in screw), bodies))
         names.append(jname)
 
@@ -213,4 +219,4 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
 
     return Mechanism(name=name, joints=tuple(joints), loops=tuple(loops),
                      parameters=tuple(symbols), parameter_values=values,
-                     description=str(description), source=source)
+                     description=str(description), source=source, actuated=tuple(actuated))

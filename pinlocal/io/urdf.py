@@ -8,7 +8,8 @@ Gepetto example-parallel-robots models::
 
     closed_loop: [['closedloop1_A', 'closedloop1_B'], ...]   # frame pairs
     type: ['6d', ...]          # 6d: placements coincide; 3d: origins coincide (default 6d)
-    name_mot: ['mot1', ...]    # actuated joints (kept as joints, recorded)
+    name_mot: ['mot1', ...]    # actuated joints (the inputs of the actuation analysis)
+    outputs: ['effector']      # optional: output links/frames of the actuation analysis
     joint_name: ['ball', ...]  # optional substitutions ...
     joint_type: ['SPHERICAL']  # ... SPHERICAL, UJOINT_XY (or any axis pair, CARDAN = XY), FIXED
 
@@ -22,6 +23,8 @@ else ``robot.yaml`` in the same folder.  Everything after parsing is
 joints as revolute triples, the Pinocchio model kept on ``mechanism.robot``).
 """
 from __future__ import annotations
+
+from dataclasses import replace
 
 import contextlib
 import os
@@ -104,6 +107,7 @@ def read_closure_yaml(path: str) -> dict[str, Any]:
     if len(names) != len(jtypes):
         raise ModelError(f"{path}: 'joint_name' and 'joint_type' differ in length")
     return {"closed_loop": [tuple(p) for p in pairs], "type": kinds, "name_mot": _string_list(doc, "name_mot", path),
+            "outputs": _string_list(doc, "outputs", path),
             "joint_name": names, "joint_type": [t.upper() for t in jtypes]}
 
 
@@ -280,5 +284,9 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
     # corpus convention <robot>/robot.urdf: the folder names the robot (CAD exports all say "onshape")
     stem = os.path.splitext(os.path.basename(path))[0]
     name = os.path.basename(folder) if stem == "robot" else (model0.name or stem)
-    return from_pinocchio(model, constraints, name=name, actuated=spec["name_mot"],
+    for out in spec["outputs"]:
+        if not model.existFrame(out):
+            raise ModelError(f"{ypath}: outputs '{out}' is not a link or frame of {path}")
+    mech = from_pinocchio(model, constraints, name=name, actuated=spec["name_mot"],
                           source=path, description=desc, closure_names=spec["closed_loop"], geometry=geometry)
+    return replace(mech, outputs=tuple(spec["outputs"])) if spec["outputs"] else mech
