@@ -47,9 +47,10 @@ from .analysis import Analysis
 from .analysis import analyze as _analyze_core
 from .bodies import body_paths, body_twist_jacobian, has_bodies, rebased
 from .errors import ModelError, PinlocalError, UnsupportedError
-from .local import DEFAULT_TOL, exact_jacobian, to_fmpq
+from .linalg import exact_rank, kernel_basis, pivots
+from .local import exact_jacobian, to_fmpq
 from .mechanism import Loop, Mechanism
-from .motions import LoopClosure, correct, kernel_basis
+from .motions import LoopClosure, correct
 
 __all__ = ["Actuation", "LockedAnalysis", "Output", "actuation_analysis", "analyze", "resolve_inputs",
            "resolve_outputs", "output_jacobian", "locked_linkage", "welded_linkage", "first_order",
@@ -147,10 +148,15 @@ class FirstOrder:
         return None if self.welded is None else self.welded - self.idle
 
 
+def _prismatic(mech: Mechanism) -> np.ndarray:
+    """Joints without angular part (prismatic); revolute and helical axes are unit vectors. Shape (n,) bool."""
+    return np.linalg.norm(mech.screw_array()[:, :3], axis=1) < 0.5
+
+
 def _length_scale(mech: Mechanism) -> float:
     """Characteristic length: RMS distance of the revolute axes from their centroid (1 if undefined)."""
     Y = mech.screw_array()
-    rot = np.linalg.norm(Y[:, :3], axis=1) > 1e-12
+    rot = ~_prismatic(mech)
     if rot.sum() < 2:
         return 1.0
     P = np.cross(Y[rot, :3], Y[rot, 3:]) / np.sum(Y[rot, :3] ** 2, axis=1, keepdims=True)
@@ -160,12 +166,10 @@ def _length_scale(mech: Mechanism) -> float:
 
 def _dimensionless(mech: Mechanism, M: np.ndarray, L: float) -> np.ndarray:
     """Rows of 6-blocks: linear parts / L; prismatic/helical-translation columns * L (joint rates in lengths)."""
-    Y = mech.screw_array()
     A = np.array(M, dtype=float)
     for b in range(A.shape[0] // 6):
         A[6 * b + 3:6 * b + 6] /= L
-    prism = np.linalg.norm(Y[:, :3], axis=1) < 1e-12
-    A[:, prism] *= L
+    A[:, _prismatic(mech)] *= L
     return A
 
 
@@ -190,7 +194,7 @@ def first_order(mech: Mechanism, q: Sequence[float] | None, inputs: Sequence[int
 
         def kdim(*blocks) -> int:
             rows = [[B[a, c] for c in range(n)] for B in blocks for a in range(B.nrows())]
-            return n - (flint.fmpq_mat(rows).rank() if rows else 0)
+            return n - (exact_rank(rows) if rows else 0)
     else:
         # dimensionless: lengths / L, prismatic rates in units of L (the selector is then e_j again)
         L = _length_scale(mech)
@@ -325,12 +329,9 @@ class LockedAnalysis:
 
 def _slice_joints(mech: Mechanism, idle_basis: np.ndarray, exclude: Sequence[int]) -> list[int]:
     """Joints on which the idle directions (columns, shape (n, k)) project bijectively (QR pivoting)."""
-    import scipy.linalg as sla
     B = np.array(idle_basis, dtype=float)
     B[list(exclude), :] = 0.0
-    k = B.shape[1]
-    piv = sla.qr(B.T, pivoting=True, mode="r")[1]
-    return sorted(int(j) for j in piv[:k])
+    return [int(j) for j in pivots(B.T, B.shape[1], exact=False)]
 
 
 def _constrained(mech: Mechanism, q, first_dim: int, generic: int, idle_basis: np.ndarray | None,
@@ -433,13 +434,12 @@ def _passive_basis(mech: Mechanism, q, inputs: Sequence[int], outputs: Sequence[
 
 def _rates(mech: Mechanism, B: np.ndarray, L: float) -> np.ndarray:
     """Dimensionless kernel vectors (n, k) back to joint rates (prismatic rows * L)."""
-    prism = np.linalg.norm(mech.screw_array()[:, :3], axis=1) < 1e-12
     out = np.array(B, dtype=float)
-    out[prism] *= L
+    out[_prismatic(mech)] *= L
     return out
 
 
-def _sparse_basis(B: np.ndarray, limit: int = 4000) -> np.ndarray:
+def _sparse_basis(B: np.ndarray, tol: float, limit: int = 4000) -> np.ndarray:
     """A basis of ``span B`` (B: (n, k)) made of vectors of minimal support (each motion with few joints).
 
     Minimal-support vectors (circuits) vanish on ``k - 1`` chosen coordinates of the support: all
@@ -453,30 +453,28 @@ def _sparse_basis(B: np.ndarray, limit: int = 4000) -> np.ndarray:
     if k == 0:
         return B
     top = float(np.max(np.abs(B)))
-    support = [j for j in range(n) if np.max(np.abs(B[j])) > 1e-9 * top]
+    support = [j for j in range(n) if np.max(np.abs(B[j])) > tol * top]
     cands = []
     if k == 1:
         cands = [B[:, 0]]
     elif comb(len(support), k - 1) <= limit:
         for T in combinations(support, k - 1):
-            N = kernel_basis(B[list(T), :], 1e-9)
+            N = kernel_basis(B[list(T), :], tol)
             if N.shape[1] == 1:
                 cands.append(B @ N[:, 0])
     cands = [v / np.max(np.abs(v)) for v in cands]
-    cands.sort(key=lambda v: int(np.sum(np.abs(v) > 1e-9)))
+    cands.sort(key=lambda v: int(np.sum(np.abs(v) > tol)))
     chosen: list[np.ndarray] = []
     for v in cands:
-        if kernel_basis(np.stack(chosen + [v], 1), 1e-9).shape[1] == 0:       # still independent
+        if kernel_basis(np.stack(chosen + [v], 1), tol).shape[1] == 0:       # still independent
             chosen.append(v)
             if len(chosen) == k:
                 break
     if len(chosen) < k:
-        import scipy.linalg as sla
-        piv = sla.qr(B.T, pivoting=True, mode="r")[1][:k]
-        R = B @ np.linalg.inv(B[piv, :])
+        R = B @ np.linalg.inv(B[pivots(B.T, k, exact=False), :])
     else:
         R = np.stack(chosen, 1)
-    R[np.abs(R) < 1e-9 * max(1.0, float(np.max(np.abs(R))))] = 0.0
+    R[np.abs(R) < tol * max(1.0, float(np.max(np.abs(R))))] = 0.0
     return R
 
 
@@ -533,7 +531,7 @@ def actuation_analysis(a: Analysis, inputs: Sequence[str] | None = None, outputs
     B_gen = _passive_basis(mech, ref, idx, outs, tol, False) if ref is not None else B_at
     if B_gen.shape[1] != gen.passive:
         B_gen = B_at[:, :0] if gen.passive == 0 else B_gen
-    idle = _sparse_basis(B_gen)
+    idle = _sparse_basis(B_gen, tol)
     idle_joints = [[mech.joints[j].name for j in np.nonzero(idle[:, k])[0]] for k in range(idle.shape[1])]
     type2 = _extra(B_at, B_gen) if at.passive > gen.passive else np.zeros((mech.n, 0))
     type1 = np.zeros((mech.n, 0))

@@ -68,6 +68,14 @@ def _check_unit(axis: list[sp.Expr], where: str) -> None:
                          "exact input cannot be normalised exactly")
 
 
+def _actuated(jr: dict, where: str) -> bool:
+    """The joint's ``actuated`` flag (an input of the actuation analysis); default false."""
+    act = jr.get("actuated", False)
+    if not isinstance(act, bool):
+        raise ModelError(f"{where}.actuated: expected true or false")
+    return act
+
+
 def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     """Build a :class:`Mechanism` from the parsed TOML document (see SPEC 4.1)."""
     if not isinstance(data, dict):
@@ -161,10 +169,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
             if bodies[0] == bodies[1]:
                 raise ModelError(f"{where}.bodies: a joint must connect two different bodies")
             bodies = (bodies[0], bodies[1])
-        act = jr.get("actuated", False)
-        if not isinstance(act, bool):
-            raise ModelError(f"{where}.actuated: expected true or false")
-        if act:
+        if _actuated(jr, where):
             actuated.append(jname)
         joints.append(Joint(jname, jtype, tuple(sp.expand(e) for e in screw), bodies))
         names.append(jname)
