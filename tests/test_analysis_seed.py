@@ -200,7 +200,7 @@ def test_cli_json_fields_double_watt():
     doc = json.loads(p.stdout)
     assert set(doc) == {"model", "joints", "joint_names", "loops", "exact", "closure_residual", "rank",
                         "max_rank", "differential_dof", "local_dof", "approximation_order", "tangent_cone",
-                        "branches", "type", "singularity", "rank_strata", "tolerances"}
+                        "branches", "type", "singularity", "rank_strata", "tolerances", "actuation"}
     assert (doc["rank"], doc["max_rank"], doc["differential_dof"], doc["local_dof"]) == (8, 9, 2, 1)
     assert doc["type"] == "cusp" and doc["tangent_cone"] == {"order": 3, "dimension": 0}
     assert len(doc["branches"]) == 2 and doc["exact"] is True
