@@ -2,18 +2,24 @@
 
 :func:`analyze` combines
 
+* units first: the model is made dimensionless with its characteristic length
+  (:mod:`pinlocal.units`) before any rank or zero decision;
 * the rank ``r`` of ``J(q0)`` (exact for rational models), the maximal rank ``d_max`` of
-  ``J`` over ``V^n`` for the open chains (numerical rank at random configurations, which need
-  not close the loops) and the screw-algebra upper bound of the seed's remark;
-* the reduction :func:`pinlocal.local.reduce` (bifurcation equations in ``d = n - r`` kernel
+  ``J`` over ``V^n`` for the open chains (:mod:`pinlocal.maxrank`: exact for rational models,
+  numerical at random configurations otherwise) and the screw-algebra upper bound of the seed's remark;
+* when ``r = d_max``: the constant-rank theorem (``V`` is a smooth manifold of dimension ``n - r``
+  at ``q0``; no series), checked by projecting a kernel direction onto the true ``V``;
+* otherwise the reduction :func:`pinlocal.local.reduce` (bifurcation equations in ``d = n - r`` kernel
   coordinates) and the real germ :func:`pinlocal.local.germ`: real local dimension
-  (``local_dof``), real half-branches with unit tangent rays, type;
+  (``local_dof``), real half-branches with unit tangent rays, type, components;
 * the kinematic tangent cone :func:`pinlocal.cones.tangent_cone` (seed eqs. CqV, Ki);
 * the seed's singularity notions applied literally: *constraint* (``rank < d_max``),
   *c-space* (``V`` not a smooth manifold at ``q0``; an isolated point is a 0-manifold),
   *kinematic* (``n - rank J`` not locally constant on ``V``, decided from the rank strata of
-  :func:`pinlocal.strata.rank_strata` when that module is present; otherwise ``True`` when
-  c-space singular, as the seed proves, and ``None`` = undecided).
+  :func:`pinlocal.strata.rank_strata`; ``True`` when c-space singular, as the seed proves,
+  and ``None`` = undecided);
+* the conditioning of the rank decision (:mod:`pinlocal.conditioning`) and whether the answer is
+  certified (``False`` with notes when it rests on an order or a check that did not confirm it).
 
 The approximation order ``nu`` is raised automatically (4, 5, 6, 8, 12, 16; for ``d >= 3``
 3, 5, 6) until two consecutive orders give the same determined answer; ``approximation_order``
@@ -30,19 +36,23 @@ import numpy as np
 import sympy as sp
 
 from .cones import TangentCone, linear_forms_text, tangent_cone
-from .errors import ModelError, UnsupportedError
+from .errors import UnsupportedError
+from .conditioning import Conditioning, conditioning
 from .expansion import expand
-from .linalg import exact_rank, numerical_rank
-from .local import Germ, Reduction, germ, reduce, to_fmpq
+from .local import Germ, HalfBranch, Reduction, germ, reduce
+from .maxrank import _screws_exact, max_rank, max_rank_exact, max_rank_float, screw_algebra_bound
 from .mechanism import Mechanism
-from .screws import lie_closure
+from .motions import LoopClosure, correct
 from .tolerances import DEFAULT_TOL, Tolerances
+from .units import Units, dimensionless
 
 __all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "max_rank",
            "screw_algebra_bound", "LocalSystem", "approximation"]
 
 _SCHEDULE_2D = (4, 5, 6, 8, 12, 16)
 _SCHEDULE_HIGH = (3, 5, 6)     # d >= 3: stop at 3 when the bifurcation equations vanish (regular)
+_CLOSE_MARGIN = 10.0           # a rank decision within this factor of the tolerance is reported as close
+_NEAR = 1e-2                   # warn in the text when a configuration of lower rank is nearer (dimensionless)
 
 
 @dataclass(frozen=True)
@@ -98,54 +108,17 @@ class Analysis:
     germ: Germ
     confirmed: bool | None
     notes: list
+    configuration: np.ndarray = None
+    components: list = field(default_factory=list)
+    conditioning: Conditioning | None = None
+    certified: bool = True
+    units: Units | None = None
+    label: str = "q0"
     tolerances: Tolerances = Tolerances()
     actuation: Any = None          # pinlocal.actuation.Actuation when inputs are known (SPEC 5.2)
 
 
 # --------------------------------------------------------------------------- ranks
-
-def max_rank(mechanism: Mechanism, samples: int = 4, tol: float | None = None, seed: int = 0) -> int:
-    """``d_max``: maximal rank of ``J(q)`` over ``V^n`` (the open chains; seed section 2).
-
-    Numerical rank (singular values above ``tol * s_max``) at ``samples`` random
-    configurations in ``[-pi, pi]^n``; the loops need not close there.
-    """
-    tol = DEFAULT_TOL if tol is None else tol
-    m = mechanism.substituted() if mechanism.parameters else mechanism
-    rng = np.random.default_rng(seed)
-    best = 0
-    for _ in range(samples):
-        J = m.jacobian(rng.uniform(-np.pi, np.pi, m.n))
-        best = max(best, numerical_rank(J, tol))
-    return best
-
-
-def screw_algebra_bound(mechanism: Mechanism, q: Sequence[float] | None = None, tol: float | None = None) -> int:
-    """Upper bound of ``d_max``: ``min(n, sum_l dim alg_l)`` with ``alg_l`` the involutive closure of loop ``l``'s screws.
-
-    The closure of ``span(Y_i, [Y_i, Y_j], [Y_i, [Y_j, Y_k]], ...)`` (seed's remark in section 2);
-    exact for rational models.
-    """
-    m = mechanism.substituted() if mechanism.parameters else mechanism
-    exact = m.exact and q is None
-    tol = DEFAULT_TOL if tol is None else tol
-    total = 0
-    for l, loop in enumerate(m.loops):
-        if exact:
-            gens = [[to_fmpq(sp.sympify(e)) for e in m.joints[j].screw] for j in loop.joints]
-        else:
-            gens = [list(map(float, s)) for s in m.loop_screws(l, q)]
-        def rank_of(vs):
-            if not vs:
-                return 0
-            if exact:
-                return exact_rank(vs)
-            return numerical_rank(np.array(vs, dtype=float), tol)
-
-        basis = lie_closure(gens, rank_of)
-        total += len(basis)
-    return min(m.n, total)
-
 
 # --------------------------------------------------------------------------- analysis
 
@@ -156,7 +129,6 @@ def _summary(g: Germ) -> tuple:
 
 def _confirm_regular(mech: Mechanism, red: Reduction, q: np.ndarray | None, tols: Tolerances) -> bool:
     """Newton-project points ``x(s a)`` of the parametrisation onto the TRUE ``V``: the gap must be tiny."""
-    from .motions import LoopClosure, correct
     system = LoopClosure.at(mech, q)
     for k in range(red.d):
         a = np.zeros(red.d)
@@ -167,6 +139,93 @@ def _confirm_regular(mech: Mechanism, red: Reduction, q: np.ndarray | None, tols
             if not ok or np.linalg.norm(xc - xp) > tols.projection * s * max(1.0, np.linalg.norm(xp) / s):
                 return False
     return True
+
+
+def _confirm_smooth(mech: Mechanism, red: Reduction, directions: int = 1, s: float = 1e-3) -> bool:
+    """Independent check of the constant-rank answer: points ``q0 + s k`` (``k`` in ``ker J``) project onto
+    the true ``V`` with a gap ``O(s^2)`` (dimensionless units; random kernel directions)."""
+    system = LoopClosure.at(mech, red.q)
+    rng = np.random.default_rng(7)
+    for _ in range(min(directions, red.d)):
+        k = red.kernel @ rng.normal(size=red.d)
+        xp = s * k / np.linalg.norm(k)
+        xc, _, ok = correct(system, xp)
+        if not ok or np.linalg.norm(xc - xp) > 100 * s * s:
+            return False
+    return True
+
+
+def _regular_germ(d: int) -> Germ:
+    """``V`` smooth of dimension ``d`` at ``q0`` in the kernel coordinates (``d = 0``: isolated)."""
+    if d == 0:
+        return Germ(0, [], "isolated", 1, None, [], 1, 0, 0)
+    hb = []
+    if d == 1:
+        hb = [HalfBranch(np.array([1.0]), True, 1, np.array([[0.0, 1.0]])),
+              HalfBranch(np.array([-1.0]), True, 1, np.array([[0.0, -1.0]]))]
+    return Germ(d, hb, "regular", 1, None, [], 1, d, d)
+
+
+def components(g: Germ) -> list[dict]:
+    """Local irreducible pieces of ``V`` at ``q0`` (SPEC 5.2 ``components``) from a germ.
+
+    A real analytic curve germ is a union of irreducible branches, each made of two real
+    half-branches (it is homeomorphic to a line through 0), smooth or not.
+    """
+    if g.type == "isolated" or g.local_dimension == 0:
+        return [{"dimension": 0, "smooth": True}]
+    if g.local_dimension == 1 and g.half_branches:
+        smooth = sum(1 for h in g.half_branches if h.smooth)
+        rough = len(g.half_branches) - smooth
+        return ([{"dimension": 1, "smooth": True}] * (smooth // 2)
+                + [{"dimension": 1, "smooth": False}] * max(rough // 2, 1 if rough else 0))
+    pieces = getattr(g, "components", None)
+    if pieces:
+        return [dict(c) for c in pieces]
+    return [{"dimension": g.local_dimension, "smooth": g.type == "regular"}]
+
+
+def _series_germ(mech: Mechanism, q: np.ndarray | None, order: int | None, tols: Tolerances,
+                 first: Reduction, notes: list) -> tuple[Reduction, Germ, bool | None]:
+    """The seed's way: raise the order until two consecutive orders give the same germ (module docstring)."""
+    if order is not None:
+        schedule = (int(order),)
+    else:
+        schedule = _SCHEDULE_2D if first.d <= 2 else _SCHEDULE_HIGH
+    prev = None
+    result = None
+    last_red = None
+    last_err: Exception | None = None
+    for K in schedule:
+        red = reduce(mech, K, q=q, tol=tols, previous=last_red)
+        last_red = red
+        try:
+            gm = germ(red.g, red.d, K, red.exact, tols)
+        except UnsupportedError as exc:
+            last_err = exc
+            prev = None
+            continue
+        if prev is not None and _summary(prev[1]) == _summary(gm):
+            result = prev
+            break
+        prev = (red, gm)
+        if len(schedule) == 1 or (red.d >= 3 and gm.min_order is None and order is None):
+            result = prev
+            break
+    if result is None:
+        if prev is None:
+            raise last_err if last_err else UnsupportedError("no order determined the germ")
+        result = prev
+    red, gm = result
+    if len(schedule) > 1 and result is prev and order is None and schedule[-1] == red.order:
+        notes.append(f"answer determined at order {red.order} but not re-confirmed at a higher order")
+    confirmed = None
+    if gm.type == "regular" and gm.min_order is None and red.d > 0:
+        confirmed = _confirm_regular(mech, red, red.q, tols)
+        if not confirmed:
+            notes.append("numerical check: points of x(u) do not project onto V within tolerance; "
+                         "the bifurcation equations may vanish only to the computed order")
+    return red, gm, confirmed
 
 
 def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int | None = None,
@@ -199,78 +258,84 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     >>> a.rank, a.max_rank, a.local_dof, a.type, a.cone.dimension
     (8, 9, 1, 'cusp', 0)
     """
-    mech = mechanism.substituted() if mechanism.parameters else mechanism
+    original = mechanism.substituted() if mechanism.parameters else mechanism
     tols = Tolerances.coerce(tol)
     tol = tols.rank
-    if order is not None:
-        schedule = (int(order),)
+    mech, units = dimensionless(original)
+    qd = units.to_dimensionless(q)
+    first = reduce(mech, 1, q=qd, tol=tols)
+    bound = screw_algebra_bound(mech, first.q, tol)
+    if _screws_exact(mech):
+        d_max = max_rank_exact(mech, bound=bound)
     else:
-        first = reduce(mech, 1, q=q, tol=tols)
-        schedule = _SCHEDULE_2D if first.d <= 2 else _SCHEDULE_HIGH
-    prev = None
-    result = None
-    last_red = None
-    last_err: Exception | None = None
-    for K in schedule:
-        red = reduce(mech, K, q=q, tol=tols, previous=last_red)
-        last_red = red
-        try:
-            gm = germ(red.g, red.d, K, red.exact, tols)
-        except UnsupportedError as exc:
-            last_err = exc
-            prev = None
-            continue
-        if prev is not None and _summary(prev[1]) == _summary(gm):
-            result = prev
-            break
-        prev = (red, gm)
-        if len(schedule) == 1 or (red.d >= 3 and gm.min_order is None and order is None):
-            result = prev
-            break
-    if result is None:
-        if prev is None:
-            raise last_err if last_err else UnsupportedError("no order determined the germ")
-        result = prev
-    red, gm = result
-    notes = []
-    if len(schedule) > 1 and result is prev and order is None and schedule[-1] == red.order:
-        notes.append(f"answer determined at order {red.order} but not re-confirmed at a higher order")
-    d_max = max(max_rank(mech, tol=tol), red.rank)
-    bound = screw_algebra_bound(mech, None if red.q is None else red.q, tol)
+        d_max = max_rank_float(mech, tol)
+    d_max = max(d_max, first.rank)
+    notes: list[str] = []
+    cond = conditioning(mech, first.q, first.rank, first.exact, tol)
+    if first.rank == d_max:
+        # constant-rank theorem: rank J = d_max near q0 (lower semicontinuity), so V is a smooth
+        # manifold of dimension n - r there; no series needed
+        red, gm = first, _regular_germ(first.d)
+        confirmed = _confirm_smooth(mech, red) if red.d > 0 else None
+        if confirmed is False:
+            notes.append("numerical check: points of q0 + ker J do not project onto V with an O(s^2) gap")
+    else:
+        red, gm, confirmed = _series_germ(mech, first.q, order, tols, first, notes)
     cone = tangent_cone(red, gm)
+    scale = units.scale()
     branches = []
     for h in gm.half_branches:
-        v = red.kernel @ h.tangent
+        v = (red.kernel @ h.tangent) / scale
         branches.append(Branch(v / np.linalg.norm(v), bool(h.smooth), int(h.ramification),
-                               _point=(lambda s, h=h: red.x_at(h.point(s)))))
-    confirmed = None
-    if gm.type == "regular" and gm.min_order is None and red.d > 0:
-        confirmed = _confirm_regular(mech, red, red.q, tols)
-        if not confirmed:
-            notes.append("numerical check: points of x(u) do not project onto V within tolerance; "
-                         "the bifurcation equations may vanish only to the computed order")
+                               _point=(lambda s, h=h: red.x_at(h.point(s)) / scale)))
     cspace = gm.type not in ("regular", "isolated")
     constraint = red.rank < d_max
     strata: list = []
     sr = None
     kinematic: bool | None = True if cspace else None   # a c-space singularity is always kinematic
+    if not constraint:
+        kinematic = False          # rank d_max is locally constant (lower semicontinuity)
     if with_strata:
         from .strata import rank_strata
-        sr = rank_strata(mech, red, tol=tols)
+        sr = rank_strata(mech, red, tol=tols, max_rank=d_max)
         strata = [(int(k), int(dim)) for k, dim in sr.strata]
         if sr.kinematic is not None:
             kinematic = bool(sr.kinematic) or cspace
-    elif not constraint:
-        kinematic = False          # rank d_max is locally constant (lower semicontinuity)
     if gm.type == "isolated" and sr is None:
         kinematic = False          # V = {q0} near q0: the differential DOF is trivially constant on it
-    return Analysis(mechanism=mech, q=red.q, exact=red.exact, tol=tol, closure_residual=red.residual,
+    certified = _certified(red, cond, confirmed, notes, tol)
+    configuration = units.to_model(mech.configuration(red.q))
+    robot = getattr(original, "robot", None)
+    if robot is not None and hasattr(robot, "original_configuration"):
+        configuration = np.asarray(robot.original_configuration(configuration), dtype=float)
+    return Analysis(mechanism=original, q=None if red.q is None else units.to_model(red.q), exact=red.exact,
+                    tol=tol, closure_residual=red.residual,
                     rank=red.rank, max_rank=d_max, screw_algebra_bound=bound, differential_dof=red.d,
                     local_dof=gm.local_dimension, approximation_order=red.order, cone=cone,
                     branches=branches, type=gm.type,
                     singularity={"constraint": bool(constraint), "kinematic": kinematic, "cspace": bool(cspace)},
                     rank_strata=strata, strata=sr, reduction=red, germ=gm, confirmed=confirmed,
-                    notes=notes, tolerances=tols)
+                    notes=notes, configuration=configuration, components=components(gm),
+                    conditioning=cond, certified=certified, units=units, tolerances=tols)
+
+
+def _certified(red: Reduction, cond: Conditioning, confirmed: bool | None, notes: list, tol: float) -> bool:
+    """``False`` (with a note) when the answer rests on an order or a check that did not confirm it."""
+    ok = True
+    if confirmed is False:
+        ok = False
+    if any(t.startswith("answer determined at order") for t in notes):
+        ok = False
+    if cond.rank_margin is not None and cond.rank_margin < _CLOSE_MARGIN:
+        notes.append(f"rank decision close to the tolerance: sigma_r / sigma_1 = "
+                     f"{cond.rank_margin * tol:.3g} against tol {tol:.1e}")
+        ok = False
+    s = cond.singular_values
+    if not red.exact and red.rank < s.size and s.size and s[0] > 0 and s[red.rank] > tol * s[0] / _CLOSE_MARGIN:
+        notes.append(f"largest neglected singular value sigma_{red.rank + 1} / sigma_1 = {s[red.rank] / s[0]:.3g} "
+                     f"is within a factor {_CLOSE_MARGIN:g} of the tolerance {tol:.1e}")
+        ok = False
+    return ok
 
 
 # --------------------------------------------------------------------------- output
@@ -286,6 +351,10 @@ def analysis_json(a: Analysis) -> dict:
             "branches": [{"tangent": [float(v) for v in b.tangent], "smooth": bool(b.smooth)} for b in a.branches],
             "type": a.type, "singularity": dict(a.singularity),
             "rank_strata": [{"k": k, "local_dimension": dim} for k, dim in a.rank_strata],
+            "configuration": [float(v) for v in a.configuration],
+            "components": [dict(c) for c in a.components],
+            "conditioning": a.conditioning.json(),
+            "certified": bool(a.certified), "notes": list(a.notes),
             "tolerances": a.tolerances.as_dict(),
             "actuation": a.actuation.json() if a.actuation is not None else None}
 
@@ -294,18 +363,42 @@ def _vec(v: np.ndarray) -> str:
     return "(" + ", ".join(f"{x:+.4f}" for x in v) + ")"
 
 
+def _conditioning_lines(a: Analysis, at: str) -> list[str]:
+    c = a.conditioning
+    if c is None:
+        return []
+    sv = ", ".join(f"{v:.3g}" for v in c.singular_values[:max(a.rank + 1, 1)])
+    more = " ..." if len(c.singular_values) > a.rank + 1 else ""
+    out = [f"conditioning: singular values of the dimensionless J({at}): {sv}{more}"
+           + ("" if a.units is None else f"   [unit of length {a.units.length:g}]")]
+    if c.rank_margin is not None:
+        out.append(f"  rank margin sigma_r / sigma_1 / tol = {c.rank_margin:.3g}"
+                   + ("  (CLOSE to the tolerance)" if c.rank_margin < _CLOSE_MARGIN else ""))
+    if c.nearest_singular is None:
+        out.append(f"  no configuration of lower rank found within 1 (rad / unit of length) of {at}")
+    else:
+        out.append(f"  nearest configuration of V with rank < {a.rank}: about {c.nearest_singular:.3g} away "
+                   "(joint space, rad / unit of length)")
+        if a.type in ("regular", "isolated") and c.nearest_singular < _NEAR:
+            out.append(f"  WARNING: {at} is {a.type} but only {c.nearest_singular:.3g} from a configuration of "
+                       "lower rank: small errors in the model or the configuration can change the answer")
+    return out
+
+
 def analysis_text(a: Analysis) -> str:
-    """Readable summary: ranks, DOFs, cone, type, branches and what each flag means here."""
+    """Readable summary: configuration, ranks, DOFs, cone, type, branches, conditioning, flags."""
     m = a.mechanism
+    at = a.label
     out = [f"{m.name}: {m.n} joints, {m.gamma} loop(s), {'exact' if a.exact else 'floating (tol %.1e)' % a.tol}",
            "variables: " + ", ".join(f"x{i + 1}={nm}" for i, nm in enumerate(m.joint_names)),
+           f"configuration {at} = (" + ", ".join(f"{v:.6g}" for v in a.configuration) + ")",
            f"closure residual: {a.closure_residual:.3g}",
-           f"rank J(q0) = {a.rank}, max rank d_max = {a.max_rank} (screw-algebra bound {a.screw_algebra_bound})",
+           f"rank J({at}) = {a.rank}, max rank d_max = {a.max_rank} (screw-algebra bound {a.screw_algebra_bound})",
            f"differential DOF n - r = {a.differential_dof}",
            f"local DOF (real local dimension of V) = {a.local_dof}   [approximation order nu = {a.approximation_order}]"]
     c = a.cone
     if c.dimension == 0:
-        cone_s = "{0} (no smooth motion through q0)"
+        cone_s = "{0} (no smooth motion through %s)" % at
     elif c.full:
         cone_s = f"ker J (dimension {c.dimension})"
     else:
@@ -315,12 +408,15 @@ def analysis_text(a: Analysis) -> str:
         cone_s = " ∪ ".join(parts)
     out.append(f"kinematic tangent cone C^K V = {cone_s}; K^i stable from i = {c.order}, dimension {c.dimension}")
     out.append("  dim K^i: " + ", ".join(f"K^{i} {'?' if dim is None else dim}" for i, dim in c.sequence))
-    desc = {"isolated": "q0 is an isolated point of V: the linkage cannot move (rigid)",
-            "regular": "V is a smooth manifold at q0",
-            "bifurcation": "two or more smooth motion branches cross at q0",
-            "cusp": "V is a curve with a cusp at q0: motion possible, but not along any smooth path",
-            "singular": "V is not a manifold at q0 (non-smooth germ)"}
+    desc = {"isolated": f"{at} is an isolated point of V: the linkage cannot move (rigid)",
+            "regular": f"V is a smooth manifold at {at}",
+            "bifurcation": f"V is a union of two or more smooth pieces crossing at {at}",
+            "cusp": f"V is a curve with a cusp at {at}: motion possible, but not along any smooth path",
+            "singular": f"V is not a manifold at {at} (non-smooth germ)"}
     out.append(f"type: {a.type} — {desc[a.type]}")
+    if a.components:
+        out.append("components: " + ", ".join(f"dim {p['dimension']} {'smooth' if p['smooth'] else 'not smooth'}"
+                                              for p in a.components))
     if a.branches:
         out.append(f"real half-branches ({len(a.branches)}):")
         for i, b in enumerate(a.branches):
@@ -329,12 +425,12 @@ def analysis_text(a: Analysis) -> str:
     out.append("singularities (seed's definitions):")
     out.append(f"  constraint: {s['constraint']} — rank {a.rank} {'<' if s['constraint'] else '='} d_max {a.max_rank}")
     kin = s["kinematic"]
-    kin_s = {True: "the differential DOF is not constant on V near q0",
-             False: "the differential DOF is constant on V near q0",
+    kin_s = {True: f"the differential DOF is not constant on V near {at}",
+             False: f"the differential DOF is constant on V near {at}",
              None: ("undecided (V and L_{r+1} have the same dimension; containment not decided)"
                     if a.strata is not None else "undecided (rank strata not computed)")}[kin]
     out.append(f"  kinematic: {kin} — {kin_s}")
-    out.append(f"  c-space: {s['cspace']} — V {'is not' if s['cspace'] else 'is'} a smooth manifold at q0")
+    out.append(f"  c-space: {s['cspace']} — V {'is not' if s['cspace'] else 'is'} a smooth manifold at {at}")
     if a.rank_strata:
         eq = a.strata.equations if a.strata is not None else {}
         out.append("rank strata (L_k = points of V of rank < k):")
@@ -344,12 +440,14 @@ def analysis_text(a: Analysis) -> str:
                 counts = (f"   [{eq['schur'][k]} Schur-complement minor(s); the seed's eq. Lknu: "
                           f"{eq['seed'][k]:,} {k}-minors]")
             out.append(f"  L_{k}: local dim {dim}{counts}")
-    elif a.strata is None:
-        out.append("rank strata: not computed")
+    elif not s["constraint"]:
+        out.append(f"rank strata: none (rank J({at}) = d_max)")
     else:
-        out.append("rank strata: none (rank J(q0) = d_max)")
+        out.append("rank strata: not computed")
+    out.extend(_conditioning_lines(a, at))
     if a.confirmed is not None:
         out.append(f"numerical check on the true V (Newton projection): {'passed' if a.confirmed else 'FAILED'}")
+    out.append("certified: " + ("yes" if a.certified else "NO (see notes)"))
     out.extend(f"note: {t}" for t in a.notes)
     if a.actuation is not None:
         out.append(a.actuation.text())

@@ -120,6 +120,7 @@ def _names(text: str | None) -> list[str] | None:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
+    from dataclasses import replace
     from .actuation import analyze
     from .analysis import analysis_json, analysis_text
     if args.order is not None:
@@ -127,6 +128,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     mech, q = load_model(args)
     result = analyze(mech, q=q, order=args.order, tol=args.tol, inputs=_names(args.inputs),
                      outputs=_names(args.outputs))
+    if getattr(args, "at", None) is not None and not getattr(args, "assemble", False):
+        result = replace(result, label="q")      # the configuration given, not the model's q0
     _emit(args, analysis_json(result) if args.json else {}, lambda: analysis_text(result))
     return 0
 

@@ -169,8 +169,12 @@ class Mechanism:
     # ------------------------------------------------------------ numeric
     def screw_array(self) -> np.ndarray:
         """Reference screws as a float array of shape ``(n, 6)`` (parameters at their values)."""
-        m = self.substituted() if self.parameters else self
-        return np.array([[float(e) for e in j.screw] for j in m.joints], dtype=float)
+        cached = self.__dict__.get("_screw_array")
+        if cached is None:      # the mechanism is immutable: convert the sympy entries once
+            m = self.substituted() if self.parameters else self
+            cached = np.array([[float(e) for e in j.screw] for j in m.joints], dtype=float).reshape(-1, 6)
+            object.__setattr__(self, "_screw_array", cached)
+        return cached.copy()
 
     def configuration(self, q: Sequence[float] | None = None) -> np.ndarray:
         """``q`` as an array of shape ``(n,)``; ``None`` gives ``q0``."""

@@ -48,6 +48,7 @@ import numpy as np
 
 from .errors import UnsupportedError
 from .linalg import exact_rank, numerical_rank, pivots, rank_and_singular_values, rref_pivots
+from .maxrank import max_rank as _max_rank
 from .mechanism import Mechanism
 from .minors import (JacobianSeries, _Ops, jacobian_series, minor_differentials,
                      seed_minor_count, structure)
@@ -437,7 +438,6 @@ def rank_strata(mechanism: Mechanism, reduction: Any, *, tol: "float | Tolerance
     tol = tols.rank
     r, d, K = reduction.rank, reduction.d, reduction.order
     if max_rank is None:
-        from .analysis import max_rank as _max_rank
         max_rank = max(_max_rank(mech, tol=tol), r)
     notes: list[str] = []
     equations: dict = {"schur": {}, "seed": {}, "rows_reduced": None}

@@ -198,9 +198,14 @@ def test_cli_json_fields_double_watt():
     p = _cli("analyze", pinlocal.model_path("double_watt"), "--json")
     assert p.returncode == 0, p.stderr
     doc = json.loads(p.stdout)
-    assert set(doc) == {"model", "joints", "joint_names", "loops", "exact", "closure_residual", "rank",
-                        "max_rank", "differential_dof", "local_dof", "approximation_order", "tangent_cone",
-                        "branches", "type", "singularity", "rank_strata", "tolerances", "actuation"}
+    required = {"model", "joints", "joint_names", "loops", "exact", "closure_residual", "rank",
+                "max_rank", "differential_dof", "local_dof", "approximation_order", "tangent_cone",
+                "branches", "type", "singularity", "rank_strata", "tolerances", "actuation",
+                "configuration", "components", "conditioning", "certified", "notes"}
+    assert set(doc) == required
+    assert doc["components"] == [{"dimension": 1, "smooth": False}]       # one cusp curve
+    assert doc["configuration"] == [0.0] * 10 and doc["certified"] is True
+    assert doc["conditioning"]["rank_margin"] is None                    # exact rank
     assert (doc["rank"], doc["max_rank"], doc["differential_dof"], doc["local_dof"]) == (8, 9, 2, 1)
     assert doc["type"] == "cusp" and doc["tangent_cone"] == {"order": 3, "dimension": 0}
     assert len(doc["branches"]) == 2 and doc["exact"] is True
