@@ -41,6 +41,7 @@ from .conditioning import Conditioning, conditioning
 from .expansion import expand
 from .local import Germ, HalfBranch, Reduction, germ, reduce
 from .maxrank import _screws_exact, max_rank, max_rank_exact, max_rank_float, screw_algebra_bound
+from .linalg import numerical_rank
 from .mechanism import Mechanism
 from .motions import LoopClosure, correct
 from .tolerances import DEFAULT_TOL, Tolerances
@@ -331,7 +332,7 @@ def _certified(red: Reduction, cond: Conditioning, confirmed: bool | None, notes
                      f"{cond.rank_margin * tol:.3g} against tol {tol:.1e}")
         ok = False
     s = cond.singular_values
-    if not red.exact and red.rank < s.size and s.size and s[0] > 0 and s[red.rank] > tol * s[0] / _CLOSE_MARGIN:
+    if not red.exact and numerical_rank(None, tol / _CLOSE_MARGIN, s=s) > red.rank:
         notes.append(f"largest neglected singular value sigma_{red.rank + 1} / sigma_1 = {s[red.rank] / s[0]:.3g} "
                      f"is within a factor {_CLOSE_MARGIN:g} of the tolerance {tol:.1e}")
         ok = False
