@@ -1,4 +1,4 @@
-"""Command line: ``pinlocal expand | analyze | minors | check | show | plot`` (SPEC 5).
+"""Command line: ``pinlocal expand | analyze | minors | check | show | plot | scan``.
 
 Every command takes any model input of SPEC section 4.  Invalid input exits
 with status 2 and one line on stderr naming the file and the field; no
@@ -162,6 +162,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return plot_command(mech, args, q)
 
 
+def cmd_scan(args: argparse.Namespace) -> int:
+    from .scan_command import scan_command
+    mech, q = load_model(args)
+    return scan_command(mech, args, q)
+
+
 # ------------------------------------------------------------------ parser
 
 def _common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
@@ -239,6 +245,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--at", metavar="Q")
     p.add_argument("--assemble", action="store_true")
     p.set_defaults(func=cmd_plot)
+    p = sub.add_parser("scan", help="find the singular configurations along a path, a grid or design parameters")
+    _common(p)
+    p.add_argument("--sweep", action="append", metavar="NAME=A:B:N",
+                   help="N values of joint (or parameter) NAME from A to B; twice: a grid")
+    p.add_argument("--path", metavar="FILE.csv", help="header row of joint names, one row of values per sample")
+    p.add_argument("--inputs", metavar="A,B", help="input joints (default: the model's actuated joints, else the driven ones)")
+    p.add_argument("--outputs", metavar="F,G", help="output bodies (type I singularities)")
+    p.add_argument("--branch", metavar="K[,K2...]",
+                   help="half-branch to continue on at each undecided bifurcation (1 = straight on)")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="grid / design sweeps on a local Dask cluster")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="grid / design sweeps on an existing Dask scheduler")
+    p.add_argument("--plot", metavar="FIG.png|svg", help="sigma_min along the path (events marked), or the grid map")
+    p.add_argument("--html", metavar="OUT.html", help="meshcat page animating the path, singular configurations marked")
+    p.add_argument("--at", metavar="Q", help="start at joint values Q (comma separated)")
+    p.add_argument("--assemble", action="store_true", help="assemble a closed start configuration first")
+    p.set_defaults(func=cmd_scan)
     return parser
 
 

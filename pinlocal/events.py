@@ -1,0 +1,364 @@
+"""Singularity monitors along a path and the location of their events (``pinlocal scan``).
+
+Monitored matrices at a closed configuration ``q`` (all made dimensionless with the model's
+characteristic length, SPEC 3: rows ``v / L``, prismatic columns ``* L``):
+
+* ``"J"`` -- the constraint Jacobian ``J(q)`` (seed eq. J), ``6 gamma x n``: a rank drop below its
+  generic value on the path is a constraint / kinematic singularity (bifurcations among them);
+* ``"passive"`` -- ``J`` restricted to the non-input joints (inputs locked): a rank drop is an
+  increase of the passive mobility, a type II (parallel) singularity;
+* ``"output"`` -- ``[J; O(q)]`` with ``O`` the twists of the output bodies: ``ker [J; O]`` are the
+  motions with the outputs fixed, so a rank drop is a type I (serial) singularity;
+* ``"drive"`` -- ``J`` restricted to the non-driven joints: a rank drop is a turning point (fold)
+  of the driven variables, where the path cannot be continued with the drive advancing.
+
+Test functions.  For a matrix ``M`` of generic rank ``rho`` with the singular frames ``L``
+(``m x rho``) and ``R`` (``c x rho``) frozen at an accepted point ``a``, ``tau(t) = det(L^T M(q(t))
+R)`` is positive at ``a`` and changes sign where ``sigma_rho`` crosses zero transversally.
+Location: bisection on the sign of ``tau`` (``q(t)`` from the series predictor at ``a`` and the
+corrector), then Newton on the rank-deficiency system ``M(q(t)) R v = 0, |v| = 1`` in ``(t, v)``.
+Folds are located by Newton on the extended system ``f(q) = I, q_D = d(t), J_P(q) v = 0,
+|v| = 1`` in ``(q, t, v)`` (regular at a quadratic fold).  An event is reported only when the
+rank-deficiency system is solved: the numerical rank (shared routine, reported tolerance) of the
+monitored matrix at the located point is below its generic value.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .errors import ModelError, UnsupportedError
+from .local import _float_rank
+from .mechanism import Mechanism
+from .screws import Ad, exp_screw
+
+__all__ = ["characteristic_length", "Monitors", "numerical_rank", "frames", "tau", "locate_rank_drop",
+           "locate_fold", "newton_extended", "output_paths"]
+
+T_TOL = 1e-9                 # required accuracy of located events in the path parameter
+
+
+def numerical_rank(M: np.ndarray, tol: float) -> tuple[int, np.ndarray]:
+    """Rank and singular values (descending) of ``M``: values above ``tol * sigma_1`` (package routine)."""
+    return _float_rank(M, tol)
+
+
+def characteristic_length(mechanism: Mechanism) -> float:
+    """RMS distance of the joint axes' reference points from their centroid (1 if degenerate).
+
+    The point of a revolute/helical axis is its foot from the origin, ``w x v / |w|^2``; prismatic
+    joints have no point.
+    """
+    Y = mechanism.screw_array()
+    pts = []
+    for y in Y:
+        w, v = y[:3], y[3:]
+        nw = float(w @ w)
+        if nw > 0:
+            pts.append(np.cross(w, v) / nw)
+    if len(pts) < 2:
+        return 1.0
+    P = np.array(pts)
+    L = float(np.sqrt(np.mean(np.sum((P - P.mean(axis=0)) ** 2, axis=1))))
+    return L if L > 0 else 1.0
+
+
+# --------------------------------------------------------------------------- outputs
+
+def output_paths(mechanism: Mechanism, outputs: Sequence[str]) -> list[list[tuple[int, int]]]:
+    """For each output body the tree path from the ground: ``[(joint, sign), ...]`` (TOML ``bodies``).
+
+    Raises :class:`ModelError` for an unknown body and :class:`UnsupportedError` when the joints
+    do not name their bodies.
+    """
+    where = mechanism.source or mechanism.name
+    if not outputs:
+        return []
+    if any(j.bodies is None for j in mechanism.joints):
+        raise UnsupportedError(f"{where}: --outputs needs the bodies of every joint (TOML 'bodies')")
+    bodies = []
+    for j in mechanism.joints:
+        for b in j.bodies:
+            if b not in bodies:
+                bodies.append(b)
+    ground = "ground" if "ground" in bodies else bodies[0]
+    paths: dict[str, list[tuple[int, int]]] = {ground: []}
+    frontier = [ground]
+    while frontier:
+        nxt = []
+        for b in frontier:
+            for k, j in enumerate(mechanism.joints):
+                A, B = j.bodies
+                for frm, to, s in ((A, B, 1), (B, A, -1)):
+                    if frm == b and to not in paths:
+                        paths[to] = paths[b] + [(k, s)]
+                        nxt.append(to)
+        frontier = nxt
+    out = []
+    for o in outputs:
+        if o not in paths:
+            raise ModelError(f"{where}: --outputs: '{o}' is not a body of the model "
+                             f"(bodies: {', '.join(bodies)})")
+        out.append(paths[o])
+    return out
+
+
+def _output_rows(Y: np.ndarray, q: np.ndarray, paths: list[list[tuple[int, int]]]) -> np.ndarray:
+    """Twists of the output bodies as linear maps of ``dq``: ``6 * len(paths) x n`` (world frame)."""
+    n = Y.shape[0]
+    O = np.zeros((6 * len(paths), n))
+    for b, path in enumerate(paths):
+        g = np.eye(4)
+        for j, s in path:
+            O[6 * b:6 * b + 6, j] += s * (Ad(g) @ Y[j])
+            g = g @ exp_screw(s * Y[j], q[j])
+    return O
+
+
+# --------------------------------------------------------------------------- monitors
+
+@dataclass(frozen=True)
+class Monitors:
+    """The matrices watched along a path (module docstring) for one mechanism, inputs and outputs.
+
+    Attributes
+    ----------
+    inputs, drive : tuple of int
+        Input joints (locked for ``"passive"``) and driven joints (locked for ``"drive"``).
+    length : float
+        Characteristic length used to make ``J`` dimensionless.
+    """
+
+    mechanism: Mechanism
+    inputs: tuple[int, ...]
+    drive: tuple[int, ...]
+    outputs: tuple[str, ...] = ()
+    tol: float = 1e-9
+
+    def __post_init__(self) -> None:
+        m = self.mechanism
+        Y = m.screw_array()
+        L = characteristic_length(m)
+        col = np.array([L if float(y[:3] @ y[:3]) == 0 and float(y[3:] @ y[3:]) > 0 else 1.0 for y in Y])
+        object.__setattr__(self, "length", L)
+        object.__setattr__(self, "_Y", Y)
+        object.__setattr__(self, "_col", col)
+        object.__setattr__(self, "_paths", output_paths(m, self.outputs))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return ("J", "passive", "output", "drive") if self.outputs else ("J", "passive", "drive")
+
+    def jacobian(self, system, q: np.ndarray) -> np.ndarray:
+        """Dimensionless screw Jacobian at a closed ``q`` from the loop evaluator's exact derivative.
+
+        The evaluator's column ``j`` is the top 3x4 block of ``hat(s_j S_j) f_l``; at ``f_l = I``
+        its skew part is ``w`` and its last column ``v`` (seed eq. Si).
+        """
+        A = system.jacobian(q)
+        g = self.mechanism.gamma
+        J = np.zeros((6 * g, self.mechanism.n))
+        for l in range(g):
+            B = A[12 * l:12 * l + 12].reshape(3, 4, -1)
+            J[6 * l + 0] = B[2, 1]
+            J[6 * l + 1] = B[0, 2]
+            J[6 * l + 2] = B[1, 0]
+            J[6 * l + 3:6 * l + 6] = B[:, 3] / self.length
+        return J * self._col[None, :]
+
+    def matrices(self, system, q: np.ndarray) -> dict[str, np.ndarray]:
+        J = self.jacobian(system, q)
+        n = self.mechanism.n
+        free_in = [j for j in range(n) if j not in self.inputs]
+        free_dr = [j for j in range(n) if j not in self.drive]
+        out = {"J": J, "passive": J[:, free_in], "drive": J[:, free_dr]}
+        if self.outputs:
+            O = _output_rows(self._Y, q, self._paths)
+            O = np.vstack([O[6 * b:6 * b + 3] for b in range(len(self._paths))]
+                          + [O[6 * b + 3:6 * b + 6] / self.length for b in range(len(self._paths))])
+            out["output"] = np.vstack([J, O * self._col[None, :]])
+        return out
+
+    def ranks(self, system, q: np.ndarray) -> dict[str, tuple[int, np.ndarray]]:
+        return {k: numerical_rank(M, self.tol) for k, M in self.matrices(system, q).items()}
+
+
+def frames(M: np.ndarray, rho: int) -> tuple[np.ndarray, np.ndarray]:
+    """Leading ``rho`` left and right singular vectors of ``M``: ``(m, rho)``, ``(c, rho)``."""
+    U, _, Vt = np.linalg.svd(M, full_matrices=False)
+    return U[:, :rho], Vt[:rho].T
+
+
+def tau(M: np.ndarray, L: np.ndarray, R: np.ndarray) -> float:
+    """Test function ``det(L^T M R)`` (positive at the point where the frames were taken)."""
+    if L.shape[1] == 0:
+        return 1.0
+    return float(np.linalg.det(L.T @ M @ R))
+
+
+def sigma_restricted(M: np.ndarray, R: np.ndarray) -> float:
+    """Smallest singular value of ``M R`` (the generic kernel removed), relative to ``|M|_2``."""
+    if R.shape[1] == 0:
+        return 1.0
+    s = np.linalg.svd(M @ R, compute_uv=False)
+    top = max(float(np.linalg.norm(M, 2)), 1e-300)
+    return float(s[-1]) / top
+
+
+# --------------------------------------------------------------------------- location
+
+@dataclass(frozen=True)
+class Located:
+    """A located event: ``t``, closed ``q``, monitor name and ``sigma`` (relative) at the point."""
+
+    t: float
+    q: np.ndarray
+    monitor: str
+    sigma: float
+    converged: bool
+
+
+def locate_rank_drop(tracker, monitors: Monitors, name: str, pred, t_a: float, t_b: float,
+                     L: np.ndarray, R: np.ndarray) -> Located | None:
+    """Bisection on ``tau`` in ``[t_a, t_b]``, then Newton on ``M(q(t)) R v = 0, |v| = 1``.
+
+    ``pred`` is the series predictor at the bracket's left end (``tracker.point_at`` gives q(t)).
+    Returns ``None`` when no closed configuration with a rank drop is found.
+    """
+    system = tracker.system
+
+    def q_of(t: float) -> np.ndarray | None:
+        # near a branch point the corrector converges only linearly: a small residual is enough
+        # for the sign test, the extended Newton step below polishes the final point
+        q, ok = tracker.point_at(pred, t)
+        return q if ok or tracker.residual(q) <= 1e-8 * system.scale else None
+
+    def M_of(q: np.ndarray) -> np.ndarray:
+        return monitors.matrices(system, q)[name]
+
+    lo, hi = t_a, t_b
+    q_hi = q_of(hi)
+    if q_hi is None:
+        return None
+    s_hi = np.sign(tau(M_of(q_hi), L, R))
+    q = q_hi
+    # bisection to a bracket of 1e-4 of the step: close enough for Newton, and away from the
+    # immediate neighbourhood of a branch point where the corrector becomes slow
+    while hi - lo > 1e-4 * abs(t_b - t_a):
+        mid = 0.5 * (lo + hi)
+        qm = q_of(mid)
+        if qm is None:
+            break
+        if np.sign(tau(M_of(qm), L, R)) == s_hi:
+            hi, q = mid, qm
+        else:
+            lo = mid
+    t = hi
+    MR = M_of(q) @ R
+    v = np.linalg.svd(MR)[2][-1]
+    converged = False
+    for _ in range(20):
+        h = 1e-6
+        qp, qm = q_of(t + h), q_of(t - h)
+        if qp is None or qm is None:
+            break
+        dMR = (M_of(qp) - M_of(qm)) @ R / (2 * h)
+        G = np.concatenate([MR @ v, [(v @ v - 1) / 2]])
+        A = np.zeros((G.size, 1 + v.size))
+        A[:-1, 0] = dMR @ v
+        A[:-1, 1:] = MR
+        A[-1, 1:] = v
+        step = np.linalg.lstsq(A, -G, rcond=1e-14)[0]
+        t_new = float(np.clip(t + step[0], t_a, t_b))
+        q_new = q_of(t_new)
+        if q_new is None:
+            break
+        dt = abs(t_new - t)
+        t, q, v = t_new, q_new, v + step[1:]
+        MR = M_of(q) @ R
+        if dt < 1e-2 * T_TOL:
+            converged = True
+            break
+    # polish in (q, t, v) with the frame re-taken at the point: the generic kernel there is then
+    # exactly orthogonal to span(R), so M R v = 0 means a true rank drop, not a rotated kernel
+    rho = R.shape[1]
+    R_loc = frames(M_of(q), rho)[1]
+    qe, te, ok = newton_extended(tracker, monitors, name, q, t, R_loc, (t_a, t_b))
+    if ok and sigma_restricted(M_of(qe), R_loc) < sigma_restricted(M_of(q), R_loc):
+        q, t, converged, R = qe, te, True, R_loc
+    M = M_of(q)
+    r, _ = numerical_rank(M, monitors.tol)
+    if r >= rho:
+        return None
+    return Located(t, q, name, sigma_restricted(M, R), converged)
+
+
+def newton_extended(tracker, monitors: Monitors, name: str, q: np.ndarray, t: float, R: np.ndarray,
+                    t_range: tuple[float, float], v: np.ndarray | None = None, max_iter: int = 40
+                    ) -> tuple[np.ndarray, float, bool]:
+    """Gauss-Newton on ``f(q) = I, q_D = d(t), M(q) R v = 0, |v| = 1`` in ``(q, t, v)``.
+
+    ``M`` is monitor ``name`` (dimensionless); its derivative in ``q`` by central differences of the
+    exact matrices.  At a quadratic fold (``"drive"``) and at a simple rank drop the system is
+    regular at its solution (quadratic convergence).  Returns ``(q, t, converged)``.
+    """
+    system = tracker.system
+    D = list(tracker.drive.joints)
+    n = monitors.mechanism.n
+    q = np.array(q, dtype=float)
+    t = float(t)
+    if v is None:
+        v = np.linalg.svd(monitors.matrices(system, q)[name] @ R)[2][-1]
+    scale = system.scale
+    lo, hi = t_range
+    for _ in range(max_iter):
+        r, A = system.evaluate(q)
+        MR = monitors.matrices(system, q)[name] @ R
+        G = np.concatenate([r, q[D] - tracker.drive.at(t), MR @ v, [(v @ v - 1) / 2]])
+        H = np.zeros((MR.shape[0], n))
+        h = 1e-6
+        for j in range(n):
+            e = np.zeros(n)
+            e[j] = h
+            H[:, j] = ((monitors.matrices(system, q + e)[name] - monitors.matrices(system, q - e)[name])
+                       @ R @ v) / (2 * h)
+        m1, k = r.size, len(D)
+        Jac = np.zeros((G.size, n + 1 + v.size))
+        Jac[:m1, :n] = A
+        Jac[m1:m1 + k, D] = np.eye(k)
+        Jac[m1:m1 + k, n] = -tracker.drive.rate(min(max(t, 0.0), tracker.drive.samples - 1))
+        Jac[m1 + k:m1 + k + MR.shape[0], :n] = H
+        Jac[m1 + k:m1 + k + MR.shape[0], n + 1:] = MR
+        Jac[-1, n + 1:] = v
+        step = np.linalg.lstsq(Jac, -G, rcond=1e-14)[0]
+        if not np.all(np.isfinite(step)):
+            return q, t, False
+        q = q + step[:n]
+        t = t + float(step[n])
+        v = v + step[n + 1:]
+        if not (lo - 1e-6 <= t <= hi + 1e-6):
+            return q, t, False
+        if abs(step[n]) < 1e-2 * T_TOL and float(np.max(np.abs(system.residual(q)))) < 1e-12 * scale:
+            return q, t, True
+    return q, t, False
+
+
+def locate_fold(tracker, monitors: Monitors, q_a: np.ndarray, t_a: float, t_max: float
+                ) -> Located | None:
+    """The turning point of the drive ahead of ``(q_a, t_a)``: :func:`newton_extended` on ``"drive"``.
+
+    Returns it when Newton converges with ``t_a - 1e-6 <= t <= t_max``.
+    """
+    M = monitors.matrices(tracker.system, q_a)["drive"]
+    R = np.eye(M.shape[1])
+    q, t, ok = newton_extended(tracker, monitors, "drive", q_a, t_a, R, (t_a, t_max))
+    if not ok:
+        return None
+    q, ok = tracker.close_at(q, tracker.drive.at(t))
+    if not ok:
+        return None
+    M = monitors.matrices(tracker.system, q)["drive"]
+    return Located(t, q, "drive", float(np.linalg.svd(M, compute_uv=False)[-1]) /
+                   max(float(np.linalg.norm(M, 2)), 1e-300), True)

@@ -1,0 +1,554 @@
+"""Find the singularities along a path (``pinlocal scan``, Python :func:`scan`).
+
+The closed configuration is continued along a prescribed motion of some joints
+(:mod:`pinlocal.scan_path`: predictor from the seed's expansion, corrector on the true loops,
+step control that never jumps branch), the monitors of :mod:`pinlocal.events` are watched at
+every accepted step, every rank drop and every turning point of the driven joints is located to
+``1e-9`` in the path parameter, and each event is classified with the full local analysis
+(:func:`pinlocal.analysis.analyze`).
+
+Kinds of events (``ScanEvent.kinds``):
+
+* ``"constraint"`` / ``"cspace"`` -- the seed's flags of the analysis at the event (rank of ``J``
+  below ``d_max``; ``V`` not a manifold there);
+* ``"type_II"`` -- the passive part (inputs locked) loses rank: the linkage moves with its inputs fixed;
+* ``"type_I"`` -- ``[J; O]`` loses rank (outputs given): the inputs move with the outputs fixed;
+* ``"turning"`` -- the driven joints reach an extremum on ``V`` (fold): the path cannot be followed
+  further on this branch, the scan stops there;
+* ``"limit"`` -- a joint leaves its limits (robots with joint limits).
+
+At a bifurcation (the analysis finds more than two half-branches) the scan continues on the one
+forward half-branch whose drive components follow the path; when the driven joints do not decide
+(two or more such half-branches) it stops and says so, unless ``branch`` picks one (1-based index
+into the event's ``analysis.branches``; one entry per undecided bifurcation, in order).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from .errors import ModelError, UnsupportedError
+from .events import Located, Monitors, frames, locate_fold, locate_rank_drop, numerical_rank, tau
+from .mechanism import Mechanism
+from .scan_path import Drive, PathTracker
+
+__all__ = ["ScanEvent", "ScanTrace", "ScanResult", "scan", "scan_path", "event_kinds", "parse_sweep", "read_path_csv"]
+
+
+@dataclass(frozen=True)
+class ScanEvent:
+    """One located singular configuration on the path.
+
+    Attributes
+    ----------
+    t : float
+        Path parameter (fractional sample index).
+    drive : ndarray (k,)
+        Drive values there.
+    configuration : ndarray (n,)
+        Closed configuration (model joint order).
+    kinds : tuple of str
+        See the module docstring.
+    monitor : str
+        The monitor whose test function located it (``"J"``, ``"passive"``, ``"output"``, ``"drive"``).
+    sigma : float
+        Smallest singular value of the monitored matrix (generic kernel removed), relative.
+    analysis : dict or None
+        The ``analyze --json`` document at the configuration (``None`` when not computed).
+    branches : tuple of int
+        At a bifurcation: the 1-based indices of the forward half-branches (drive advancing).
+    chosen : int or None
+        The half-branch the scan continued on (``None``: it did not continue from here, or the
+        path was not at a bifurcation).
+    """
+
+    t: float
+    drive: np.ndarray
+    configuration: np.ndarray
+    kinds: tuple[str, ...]
+    monitor: str
+    sigma: float
+    analysis: dict | None = None
+    branches: tuple[int, ...] = ()
+    chosen: int | None = None
+
+
+@dataclass(frozen=True)
+class ScanTrace:
+    """Values at the path samples reached.
+
+    Attributes
+    ----------
+    t : ndarray (k,)
+    q : ndarray (k, n)
+        Closed configurations.
+    sigma_min : ndarray (k,)
+        ``sigma_r / sigma_1`` of the dimensionless ``J`` (``r`` its generic rank on the path).
+    sigma_min_passive : ndarray (k,)
+        The same for the passive part (inputs locked).
+    residual : ndarray (k,)
+        Closure residual (largest entry of ``f_l - I``).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    sigma_min: np.ndarray
+    sigma_min_passive: np.ndarray
+    residual: np.ndarray
+
+
+@dataclass(frozen=True)
+class ScanResult:
+    """Result of :func:`pinlocal.scan` (SPEC 5.4 fields and the objects behind them)."""
+
+    model: str
+    drive: Drive
+    completed: bool
+    stopped: dict | None
+    events: tuple[ScanEvent, ...]
+    trace: ScanTrace
+    inputs: tuple[str, ...] = ()
+    outputs: tuple[str, ...] = ()
+    tol: float = 1e-9
+    grid: Any = None
+    designs: Any = None
+    notes: tuple[str, ...] = ()
+    stats: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def samples(self) -> int:
+        return self.drive.samples
+
+    @property
+    def configurations(self) -> np.ndarray:
+        """Closed configurations at the samples reached, shape ``(k, n)``."""
+        return self.trace.q
+
+
+# --------------------------------------------------------------------------- classification
+
+def event_kinds(located: Located, ranks: dict, generic: dict, analysis: Any) -> tuple[str, ...]:
+    """Kinds of an event from the monitor ranks at the point and the local analysis (module docstring)."""
+    kinds = []
+    if analysis is not None:
+        if analysis.singularity.get("constraint"):
+            kinds.append("constraint")
+        if analysis.singularity.get("cspace"):
+            kinds.append("cspace")
+    elif ranks["J"][0] < generic["J"]:
+        kinds.append("constraint")
+    if located.monitor == "drive":
+        kinds.append("turning")
+    if "output" in ranks and ranks["output"][0] < generic["output"]:
+        kinds.append("type_I")
+    if ranks["passive"][0] < generic["passive"]:
+        kinds.append("type_II")
+    order = ("constraint", "cspace", "type_I", "type_II", "turning", "limit")
+    return tuple(k for k in order if k in kinds)
+
+
+def _analyse(mech: Mechanism, q: np.ndarray, tol: float, sigma: float) -> tuple[Any, dict | None]:
+    """Full analysis at an event; the tolerance is raised above the location accuracy (reported)."""
+    from .analysis import analysis_json, analyze
+    used = max(tol, 10.0 * sigma)
+    try:
+        a = analyze(mech, q=q, tol=used)
+    except UnsupportedError as exc:
+        return None, {"configuration": [float(v) for v in q], "certified": False,
+                      "notes": [f"local analysis not determined here: {exc}"]}
+    doc = analysis_json(a)
+    doc.setdefault("configuration", [float(v) for v in q])
+    notes = list(doc.get("notes", []))
+    if used > tol:
+        notes.append(f"analysed with rank tolerance {used:.2g} (event located to relative sigma {sigma:.2g})")
+    doc["notes"] = notes
+    return a, doc
+
+
+# --------------------------------------------------------------------------- the path loop
+
+@dataclass
+class _State:
+    """Frames and generic ranks of the monitors at the last accepted point."""
+
+    t: float
+    q: np.ndarray
+    generic: dict
+    frames: dict
+    prev_dir: np.ndarray | None = None
+
+
+def _sigma_rel(rank_sv: tuple[int, np.ndarray], rho: int) -> float:
+    _, s = rank_sv
+    if rho == 0 or s.size == 0 or s[0] == 0:
+        return 1.0
+    return float(s[rho - 1] / s[0]) if rho <= s.size else 0.0
+
+
+def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs: Sequence[str] = (),
+              outputs: Sequence[str] = (), branch: Sequence[int] = (), tol: float = 1e-9,
+              predictor_tol: float = 1e-3, analyse: bool = True, show_progress: bool = True) -> ScanResult:
+    """Continue ``q_start`` along ``drive`` and locate and classify every event (module docstring).
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+        Parameters substituted.
+    drive : Drive
+    q_start : ndarray (n,)
+        A closed configuration; continued to the drive's first sample first.
+    inputs : sequence of str
+        Input joints (locked in the passive part); default: the driven joints.
+    outputs : sequence of str
+        Output bodies (type I monitor); default none.
+    branch : sequence of int
+        Half-branch choices at undecided bifurcations, in order of occurrence.
+    tol : float
+        Relative rank tolerance (reported).
+    analyse : bool
+        Run the full analysis at every event (default).
+
+    Returns
+    -------
+    ScanResult
+    """
+    from .progress import progress
+    mech = mechanism
+    where = mech.source or mech.name
+    try:
+        in_idx = tuple(mech.joint_index(nm) for nm in inputs) if inputs else drive.joints
+    except KeyError as exc:
+        raise ModelError(f"{where}: --inputs: {exc} is not a joint of the model "
+                         f"(joints: {', '.join(mech.joint_names)})") from None
+    monitors = Monitors(mech, in_idx, drive.joints, tuple(outputs), tol)
+    tracker = PathTracker(mech, drive, predictor_tol=predictor_tol, tol=tol)
+    mech.require_closed(q_start)
+    q = tracker.approach(np.asarray(q_start, dtype=float))
+    system = tracker.system
+    ranks = monitors.ranks(system, q)
+    mats = monitors.matrices(system, q)
+    generic = {k: max(r[0], 0) for k, r in ranks.items()}
+    st = _State(0.0, q, generic, {k: frames(mats[k], generic[k]) for k in mats})
+    T, Q, sJ, sP, res = [0.0], [q], [_sigma_rel(ranks["J"], generic["J"])], \
+        [_sigma_rel(ranks["passive"], generic["passive"])], [tracker.residual(q)]
+    events: list[ScanEvent] = []
+    choices = list(branch)
+    stopped = None
+    sample_q: dict[int, np.ndarray] = {}     # samples passed while leaving a bifurcation
+    watch = [k for k in monitors.names if k != "drive" and not (k == "passive" and set(in_idx) == set(drive.joints))]
+    samples = range(1, drive.samples)
+    for i in (progress(samples, desc="scan") if show_progress else samples):
+        h = 1.0
+        while st.t < i - 1e-15:
+            out = tracker.advance(st.q, st.t, float(i), h, st.prev_dir)
+            if out is None:
+                stopped = _turning(tracker, monitors, st, i, events, analyse, tol)
+                break
+            tn, qn, h = out
+            found = [e for e in _check_step(tracker, monitors, st, tn, qn, watch)
+                     if all(abs(e.t - ev.t) > 1e-6 for ev in events)]
+            if found:
+                decision = _handle_events(tracker, monitors, st, found, events, choices, analyse, tol, float(i))
+                if decision is not None and decision.get("stop"):
+                    stopped = {"t": float(decision["t"]), "reason": decision["reason"]}
+                    break
+                if decision is not None and decision.get("restart") is not None:
+                    tn, qn, d, q_sample = decision["restart"]
+                    if q_sample is not None:
+                        sample_q[i] = q_sample
+                    st.prev_dir = d
+                    st.t, st.q = tn, qn
+                    _refresh(monitors, system, st)
+                    h = min(1.0, max(i - tn, 1e-3))
+                    continue
+            st.prev_dir = qn - st.q
+            st.t, st.q = tn, qn
+            _refresh(monitors, system, st)
+        if stopped is not None:
+            break
+        qi = sample_q.pop(i, st.q)
+        rk = monitors.ranks(system, qi)
+        T.append(float(i))
+        Q.append(qi)
+        sJ.append(_sigma_rel(rk["J"], st.generic["J"]))
+        sP.append(_sigma_rel(rk["passive"], st.generic["passive"]))
+        res.append(tracker.residual(qi))
+    trace = ScanTrace(np.array(T), np.array(Q), np.array(sJ), np.array(sP), np.array(res))
+    names_in = tuple(inputs) if inputs else drive.names
+    return ScanResult(model=mech.name, drive=drive, completed=stopped is None, stopped=stopped,
+                      events=tuple(events), trace=trace, inputs=names_in, outputs=tuple(outputs), tol=tol,
+                      stats={"steps": tracker.steps_taken, "rejected": tracker.steps_rejected})
+
+
+def _refresh(monitors: Monitors, system, st: _State) -> None:
+    """New frames at the accepted point; generic ranks only grow (a start at an event is lower)."""
+    ranks = monitors.ranks(system, st.q)
+    mats = monitors.matrices(system, st.q)
+    for k, (r, _) in ranks.items():
+        if r < st.generic[k]:
+            continue       # at (or on) a singular point: keep the frames taken before it
+        st.generic[k] = r
+        st.frames[k] = frames(mats[k], r)
+
+
+def _check_step(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarray, watch) -> list[Located]:
+    """Sign changes of the test functions on ``[st.t, tn]``, located (bisection + Newton)."""
+    mats = monitors.matrices(tracker.system, qn)
+    found = []
+    pred = None
+    for k in watch:
+        L, R = st.frames[k]
+        if R.shape[1] == 0 or tau(mats[k], L, R) > 0:
+            continue
+        pred = pred or tracker.predictor(st.q)
+        loc = locate_rank_drop(tracker, monitors, k, pred, st.t, tn, L, R)
+        if loc is not None:
+            found.append(loc)
+    # one event per configuration: merge monitors that located the same point
+    found.sort(key=lambda e: e.t)
+    merged: list[Located] = []
+    for e in found:
+        if merged and abs(e.t - merged[-1].t) < 1e-6:
+            continue
+        merged.append(e)
+    return merged
+
+
+def _make_event(tracker, monitors: Monitors, st: _State, loc: Located, analyse: bool, tol: float
+                ) -> tuple[ScanEvent, Any]:
+    ranks = monitors.ranks(tracker.system, loc.q)
+    a, doc = _analyse(tracker.mechanism, loc.q, tol, loc.sigma) if analyse else (None, None)
+    kinds = event_kinds(loc, ranks, st.generic, a)
+    ev = ScanEvent(t=float(loc.t), drive=tracker.drive.at(loc.t), configuration=loc.q.copy(), kinds=kinds,
+                   monitor=loc.monitor, sigma=float(loc.sigma), analysis=doc)
+    return ev, a
+
+
+def _handle_events(tracker, monitors, st, found, events, choices, analyse, tol, t_next) -> dict | None:
+    """Record located events in order; at a bifurcation decide the branch (module docstring)."""
+    from dataclasses import replace
+    for loc in found:
+        ev, a = _make_event(tracker, monitors, st, loc, analyse, tol)
+        if a is None or len(a.branches) <= 2 or a.local_dof != 1:
+            events.append(ev)
+            continue
+        D = list(tracker.drive.joints)
+        rate = tracker.drive.rate(min(loc.t + 1e-9, tracker.drive.samples - 1))
+        rate_u = rate / max(np.linalg.norm(rate), 1e-300)
+        forward = _forward_branches(a.branches, D, rate_u, st.prev_dir)
+        if len(forward) == 1:
+            pick = forward[0]
+        elif choices:
+            k = int(choices.pop(0))
+            if not 1 <= k <= len(forward):
+                events.append(replace(ev, branches=tuple(forward)))
+                return {"stop": True, "t": loc.t,
+                        "reason": f"bifurcation: --branch {k} but only {len(forward)} half-branch(es) "
+                                  "advance along the path"}
+            pick = forward[k - 1]
+        else:
+            events.append(replace(ev, branches=tuple(forward)))
+            if not forward:
+                return {"stop": True, "t": loc.t, "reason": "bifurcation: no half-branch advances along the path"}
+            return {"stop": True, "t": loc.t,
+                    "reason": f"bifurcation: the driven joints do not decide between {len(forward)} "
+                              "half-branches (analysis branches " + ", ".join(map(str, forward)) +
+                              "); choose one with --branch K (1 = straight on)"}
+        events.append(replace(ev, branches=tuple(forward), chosen=pick))
+        restart = _leave_along(tracker, a.branches[pick - 1], loc, t_next)
+        if restart is None:
+            return {"stop": True, "t": loc.t, "reason": f"bifurcation: could not leave along half-branch {pick}"}
+        return {"restart": restart}
+    return None
+
+
+def _forward_branches(branches, D: list[int], rate_u: np.ndarray, incoming: np.ndarray | None) -> list[int]:
+    """1-based indices of the half-branches whose drive components follow the path, ordered by
+    closeness to the incoming direction (first: the smooth continuation of the branch arrived on)."""
+    fwd = []
+    for k, b in enumerate(branches):
+        tg = np.asarray(b.tangent, dtype=float)
+        bd = tg[D]
+        nb = float(np.linalg.norm(bd))
+        if nb > 1e-6 and float(bd @ rate_u) / nb > 1 - 1e-4:
+            cos = 0.0 if incoming is None else float(tg @ incoming) / max(float(np.linalg.norm(incoming)), 1e-300)
+            fwd.append((-cos, k + 1))
+    return [k for _, k in sorted(fwd)]
+
+
+def _leave_along(tracker, branch, loc: Located, t_next: float):
+    """Leave a bifurcation on the chosen half-branch (predictor: the analysis' branch germ).
+
+    Returns ``(t1, q1, direction, q_sample)`` with ``t1 = t_event + dt`` (a closed point away from
+    the singular point) and ``q_sample`` the closed configuration at the sample ``t_next`` when
+    ``t1`` passes it (else ``None``); ``None`` when the branch cannot be entered.
+    """
+    D = list(tracker.drive.joints)
+    tang = np.asarray(branch.tangent, dtype=float)
+
+    def on_branch(t1: float):
+        delta = tracker.drive.at(t1) - loc.q[D]
+        s = float(np.linalg.norm(delta)) / max(float(np.linalg.norm(tang[D])), 1e-300)
+        if s == 0:
+            return loc.q.copy()
+        q1, ok = tracker.close_at(loc.q + branch.predict(s), tracker.drive.at(t1))
+        step = q1 - loc.q
+        return q1 if ok and float(step @ tang) > 0.9 * float(np.linalg.norm(step)) else None
+
+    for dt in (1e-3, 3e-4, 1e-4, 1e-5):
+        t1 = min(loc.t + dt, tracker.drive.samples - 1)
+        q1 = on_branch(t1)
+        if q1 is None:
+            continue
+        q_sample = None
+        if t1 >= t_next:
+            q_sample = on_branch(t_next) if t_next - loc.t > 1e-9 else loc.q.copy()
+            if q_sample is None:
+                continue
+        return t1, q1, tang, q_sample
+    return None
+
+
+def _turning(tracker, monitors, st, i, events, analyse, tol) -> dict:
+    """No acceptable step ahead: locate the fold of the drive, record it, and stop."""
+    loc = locate_fold(tracker, monitors, st.q, st.t, float(i))
+    if loc is None:
+        return {"t": float(st.t), "reason": "continuation failed: no acceptable step (corrector does not "
+                                            "converge on the branch followed)"}
+    ev, _ = _make_event(tracker, monitors, st, loc, analyse, tol)
+    events.append(ev)
+    return {"t": float(loc.t), "reason": "turning point: the driven joints reach an extremum on this branch; "
+                                         "the path cannot be followed further"}
+
+
+# --------------------------------------------------------------------------- public API
+
+def parse_sweep(text: str) -> tuple[str, float, float, int]:
+    """``NAME=A:B:N`` -> ``(name, a, b, N)``; :class:`ModelError` naming the option otherwise."""
+    if "=" not in text:
+        raise ModelError(f"--sweep {text}: expected NAME=A:B:N")
+    name, rng = text.split("=", 1)
+    parts = rng.split(":")
+    if len(parts) != 3:
+        raise ModelError(f"--sweep {text}: expected NAME=A:B:N (start:stop:samples)")
+    try:
+        a, b = float(parts[0]), float(parts[1])
+        N = int(parts[2])
+    except ValueError:
+        raise ModelError(f"--sweep {text}: A and B must be numbers and N an integer") from None
+    if not (np.isfinite(a) and np.isfinite(b)):
+        raise ModelError(f"--sweep {text}: A and B must be finite")
+    if N < 2:
+        raise ModelError(f"--sweep {text}: N must be at least 2")
+    return name.strip(), a, b, N
+
+
+def read_path_csv(path: str) -> tuple[list[str], np.ndarray]:
+    """The ``--path`` CSV: a header row of joint names and one row of numbers per sample."""
+    import csv
+    try:
+        with open(path, newline="") as fh:
+            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read the path file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: not a text CSV file") from None
+    if len(rows) < 3:
+        raise ModelError(f"{path}: expected a header row of joint names and at least 2 sample rows")
+    names = [c.strip() for c in rows[0]]
+    if any(not nm for nm in names):
+        raise ModelError(f"{path}: line 1: empty joint name in the header")
+    table = []
+    for ln, r in enumerate(rows[1:], start=2):
+        if len(r) != len(names):
+            raise ModelError(f"{path}: line {ln}: {len(r)} values, the header names {len(names)} joints")
+        try:
+            vals = [float(c) for c in r]
+        except ValueError:
+            raise ModelError(f"{path}: line {ln}: values must be numbers") from None
+        if not all(np.isfinite(vals)):
+            raise ModelError(f"{path}: line {ln}: values must be finite")
+        table.append(vals)
+    return names, np.array(table)
+
+
+def scan(mechanism: Mechanism, sweep: dict | None = None, path: Any = None, *, names: Sequence[str] | None = None,
+         q: Sequence[float] | None = None, inputs: Sequence[str] | None = None, outputs: Sequence[str] = (),
+         branch: Sequence[int] = (), tol: float = 1e-9, workers: int | None = None,
+         scheduler: str | None = None, show_progress: bool = True) -> ScanResult:
+    """Find the singular configurations along a path, over a grid or over design parameters.
+
+    Parameters
+    ----------
+    mechanism : Mechanism
+    sweep : dict, optional
+        ``{name: (a, b, N)}``: one entry is a path (``N`` values from ``a`` to ``b``; ``t = 0..N-1``),
+        two entries a grid (see :func:`pinlocal.scan_grid.scan_grid`).  A name may be a model
+        parameter (``[parameters]``): a design sweep (:func:`pinlocal.scan_grid.scan_design`).
+    path : ndarray (N, k) or dict, optional
+        Absolute joint values per sample for the joints ``names`` (or ``{name: values}``).
+    q : array_like (n,), optional
+        Closed start configuration (default: the mechanism's ``q0``).
+    inputs : sequence of str, optional
+        Input joints (default: ``mechanism.actuated``, else the driven joints).
+    outputs : sequence of str
+        Output bodies (type I monitor).
+    branch : sequence of int
+        Choices at undecided bifurcations (1 = straight on), in order of occurrence.
+    tol : float
+        Relative rank tolerance of the floating decisions (reported).
+    workers, scheduler
+        Run grids and design sweeps on Dask: a local cluster with ``workers`` processes, or the
+        scheduler at ``scheduler``.
+
+    Returns
+    -------
+    ScanResult
+
+    Examples
+    --------
+    >>> import numpy as np, pinlocal
+    >>> m = pinlocal.load(pinlocal.model_path("slider_crank"))
+    >>> r = pinlocal.scan(m, sweep={"A": (-np.pi / 2, np.pi, 13)}, outputs=["slider"], show_progress=False)
+    >>> [(round(float(e.drive[0]), 6), e.kinds) for e in r.events]     # the dead centres
+    [(-0.785398, ('type_I',)), (2.356194, ('type_I',))]
+    """
+    mech = mechanism.substituted() if mechanism.parameters and not _sweeps_parameters(mechanism, sweep) else mechanism
+    if (sweep is None) == (path is None):
+        raise ModelError(f"{mechanism.source or mechanism.name}: scan needs exactly one of sweep= and path=")
+    if inputs is None:
+        inputs = tuple(mech.actuated)
+    if sweep is not None:
+        items = list(sweep.items())
+        if len(items) == 0 or len(items) > 2:
+            raise ModelError("scan: give one sweep (a path) or two (a grid)")
+        params = [nm for nm, _ in items if nm in mechanism.parameters]
+        if params or len(items) == 2:
+            from .scan_grid import scan_design, scan_grid
+            if params:
+                return scan_design(mechanism, items, q=q, inputs=inputs, outputs=outputs, tol=tol, workers=workers,
+                                   scheduler=scheduler, show_progress=show_progress)
+            return scan_grid(mech, items, q=q, inputs=inputs, outputs=outputs, tol=tol, workers=workers,
+                             scheduler=scheduler, show_progress=show_progress)
+        (nm, (a, b, N)), = items
+        drive = Drive.from_table(mech, [nm], np.linspace(float(a), float(b), int(N))[:, None], where="--sweep")
+    else:
+        if isinstance(path, dict):
+            names = list(path.keys())
+            table = np.column_stack([np.asarray(v, dtype=float) for v in path.values()])
+        else:
+            table = np.asarray(path, dtype=float)
+            if table.ndim == 1:
+                table = table[:, None]
+            if names is None:
+                raise ModelError("scan: path= as an array needs names= (the joints of its columns)")
+        drive = Drive.from_table(mech, list(names), table, where="path")
+    q_start = mech.configuration(q)
+    return scan_path(mech, drive, q_start, inputs=inputs, outputs=outputs, branch=branch, tol=tol,
+                     show_progress=show_progress)
+
+
+def _sweeps_parameters(mechanism: Mechanism, sweep: dict | None) -> bool:
+    return bool(sweep) and any(nm in mechanism.parameters for nm in sweep)
