@@ -14,6 +14,7 @@ Public API (mirrors the command line)::
     a = pinlocal.analyze(m, inputs=["1", "5"], outputs=["link2"])   # a.actuation  (--inputs, --outputs)
     d = pinlocal.minor_differentials(m, 3, 3)       # seed eq. dm                  (pinlocal minors)
     r = pinlocal.assemble(robot)                    # closed configuration nearby  (--assemble)
+    s = pinlocal.scan(m, sweep={"A": (0, 6.28, 41)})  # singularities along a path   (pinlocal scan)
 """
 from __future__ import annotations
 
@@ -28,11 +29,12 @@ from .io.pinocchio import from_pinocchio
 from .analysis import Analysis, Branch
 from .actuation import Actuation, analyze
 from .minors import minor_differentials
+from .scanning import ScanResult, scan
 
 __version__ = "0.1.0"
 
 __all__ = ["load", "expand", "evaluate", "Expansion", "Mechanism", "Joint", "Loop", "assemble", "from_pinocchio",
-           "analyze", "Analysis", "Branch", "Actuation", "minor_differentials",
+           "analyze", "Analysis", "Branch", "Actuation", "minor_differentials", "scan", "ScanResult",
            "model_path", "PinlocalError", "ModelError", "NotClosedError", "UnsupportedError"]
 
 _MODELS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "models")

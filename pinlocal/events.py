@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from .errors import ModelError, UnsupportedError
-from .local import _float_rank
+from .linalg import rank_and_singular_values
 from .mechanism import Mechanism
 from .screws import Ad, exp_screw
 
@@ -41,8 +41,8 @@ T_TOL = 1e-9                 # required accuracy of located events in the path p
 
 
 def numerical_rank(M: np.ndarray, tol: float) -> tuple[int, np.ndarray]:
-    """Rank and singular values (descending) of ``M``: values above ``tol * sigma_1`` (package routine)."""
-    return _float_rank(M, tol)
+    """Rank and singular values (descending) of ``M`` (:func:`pinlocal.linalg.rank_and_singular_values`)."""
+    return rank_and_singular_values(M, tol)
 
 
 def characteristic_length(mechanism: Mechanism) -> float:

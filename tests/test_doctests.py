@@ -7,7 +7,7 @@ import importlib
 import pytest
 
 MODULES = ["pinlocal.screws", "pinlocal.expansion", "pinlocal.expr", "pinlocal.mechanism", "pinlocal.reference",
-           "pinlocal.linalg", "pinlocal.tolerances"]
+           "pinlocal.linalg", "pinlocal.tolerances", "pinlocal.scanning"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -29,6 +29,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .analysis import analysis_json, analyze
 from .errors import ModelError, UnsupportedError
 from .events import Located, Monitors, frames, locate_fold, locate_rank_drop, numerical_rank, tau
 from .mechanism import Mechanism
@@ -101,7 +102,7 @@ class ScanTrace:
 
 @dataclass(frozen=True)
 class ScanResult:
-    """Result of :func:`pinlocal.scan` (SPEC 5.4 fields and the objects behind them)."""
+    """Result of :func:`pinlocal.scan`: the fields of ``scan --json`` and the objects behind them."""
 
     model: str
     drive: Drive
@@ -151,7 +152,6 @@ def event_kinds(located: Located, ranks: dict, generic: dict, analysis: Any) -> 
 
 def _analyse(mech: Mechanism, q: np.ndarray, tol: float, sigma: float) -> tuple[Any, dict | None]:
     """Full analysis at an event; the tolerance is raised above the location accuracy (reported)."""
-    from .analysis import analysis_json, analyze
     used = max(tol, 10.0 * sigma)
     try:
         a = analyze(mech, q=q, tol=used)
@@ -526,7 +526,10 @@ def scan(mechanism: Mechanism, sweep: dict | None = None, path: Any = None, *, n
             raise ModelError("scan: give one sweep (a path) or two (a grid)")
         params = [nm for nm, _ in items if nm in mechanism.parameters]
         if params or len(items) == 2:
-            from .scan_grid import scan_design, scan_grid
+            try:
+                from .scan_grid import scan_design, scan_grid
+            except ImportError:     # grids and design sweeps land separately
+                raise UnsupportedError("scan: grids and design sweeps are not available in this build") from None
             if params:
                 return scan_design(mechanism, items, q=q, inputs=inputs, outputs=outputs, tol=tol, workers=workers,
                                    scheduler=scheduler, show_progress=show_progress)
