@@ -525,11 +525,12 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
         info = build_scene(vis, mech, q, motions)
         for text, _ in info.legend:
             print(text, file=sys.stderr)
+        # meshcat's server runs in its own session: on SIGTERM as on Ctrl-C, leave through
+        # the context manager so that the server is stopped too (installed before the URL is
+        # printed: a client may terminate us as soon as it has read it)
+        previous = signal.signal(signal.SIGTERM, _interrupt)
         print(vis.url(), flush=True)
         print("serving the scene; press Ctrl-C to stop", file=sys.stderr, flush=True)
-        # meshcat's server runs in its own session: on SIGTERM as on Ctrl-C, leave through
-        # the context manager so that the server is stopped too
-        previous = signal.signal(signal.SIGTERM, _interrupt)
         try:
             while True:
                 time.sleep(3600)
