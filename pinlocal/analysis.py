@@ -44,6 +44,7 @@ from .maxrank import _screws_exact, max_rank, max_rank_exact, max_rank_float, sc
 from .linalg import numerical_rank
 from .mechanism import Mechanism
 from .motions import LoopClosure, correct
+from .rings import is_zero
 from .tolerances import DEFAULT_TOL, Tolerances
 from .units import Units, dimensionless
 
@@ -506,7 +507,7 @@ def approximation(mechanism: Mechanism, nu: int, q: Sequence[float] | None = Non
         for a in range(3):
             for b in range(4):
                 p = S[a][b]
-                if _zero(p):
+                if is_zero(p):
                     continue
                 if any(_same_up_to_sign(p, o) for o in seen):
                     continue
@@ -514,14 +515,6 @@ def approximation(mechanism: Mechanism, nu: int, q: Sequence[float] | None = Non
                 polys.append(p)
                 joints.append(loop.joints)
     return LocalSystem(nu, polys, e, joints)
-
-
-def _zero(p: Any) -> bool:
-    if isinstance(p, flint.fmpq_mpoly):
-        return p.is_zero()
-    if hasattr(p, "c"):
-        return all(not np.any(v) for v in p.c.values())
-    return p == 0
 
 
 def _same_up_to_sign(p: Any, o: Any) -> bool:

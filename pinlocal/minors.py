@@ -66,6 +66,7 @@ from .expansion import expand
 from .linalg import exact_rank, numerical_rank
 from .mechanism import Mechanism
 from .rings import FPoly
+from .rings.ops import PolyOps
 from .screws import lie_closure
 from .tolerances import DEFAULT_TOL
 
@@ -77,92 +78,6 @@ __all__ = ["JacobianSeries", "jacobian_series", "Structure", "structure", "Minor
 
 MAX_FORMED = 200_000
 """Refuse (UnsupportedError) to form more structurally non-zero minors than this."""
-
-
-# --------------------------------------------------------------------------
-# ring helpers (exact fmpq_mpoly in x1..xn, params; or FPoly in n variables)
-# --------------------------------------------------------------------------
-
-class _Ops:
-    """The few operations minors need on top of ``+ - *``."""
-
-    def __init__(self, exact: bool, n: int, ctx: Any = None, nparams: int = 0):
-        self.exact = exact
-        self.n = n
-        self.ctx = ctx
-        self.nparams = nparams
-        self._zero = ctx.constant(0) if exact else FPoly(n)
-
-    def zero(self) -> Any:
-        return self._zero
-
-    def is_zero(self, p: Any, atol: float = 0.0) -> bool:
-        if self.exact:
-            return p.is_zero()
-        return p.max_abs() <= atol
-
-    def scale(self, p: Any, c: Any) -> Any:
-        if self.exact:
-            return p * c
-        return p * float(c)
-
-    def constant_value(self, p: Any) -> Any:
-        """The number ``p`` is (fmpq or float), or ``None`` when it involves parameters."""
-        if self.exact:
-            if p.is_zero():
-                return flint.fmpq(0)
-            if not p.is_constant():
-                return None
-            return p.leading_coefficient()
-        return float(p.homogeneous(0)[0]) if 0 in p.c else 0.0
-
-    def without_constant(self, p: Any) -> Any:
-        """``p`` minus its part of degree 0 in the joint variables."""
-        if self.exact:
-            n = self.n
-            terms = {m: c for m, c in p.to_dict().items() if sum(m[:n]) > 0}
-            return self.ctx.from_dict(terms) if terms else self._zero
-        return FPoly(p.m, {d: v for d, v in p.c.items() if d > 0})
-
-    def degree_part(self, p: Any, d: int) -> Any:
-        """Homogeneous part of degree ``d`` in the joint variables."""
-        if self.exact:
-            n = self.n
-            terms = {m: c for m, c in p.to_dict().items() if sum(m[:n]) == d}
-            return self.ctx.from_dict(terms) if terms else self._zero
-        v = p.c.get(d)
-        return FPoly(self.n, {d: v}) if v is not None else FPoly(self.n)
-
-    def truncate(self, p: Any, d: int) -> Any:
-        """Drop the terms of degree above ``d`` in the joint variables."""
-        if self.exact:
-            n = self.n
-            if p.is_zero() or _xdeg(p, n) <= d:
-                return p
-            terms = {m: c for m, c in p.to_dict().items() if sum(m[:n]) <= d}
-            return self.ctx.from_dict(terms) if terms else self._zero
-        return p.truncate(d)
-
-    def evaluate(self, p: Any, x: Sequence[float]) -> float:
-        """Value at a float point ``x`` (``n`` joint values, then the parameter values in exact mode)."""
-        x = np.asarray(x, dtype=float)
-        if self.exact:
-            return float(sum(float(c) * float(np.prod(x[:len(m)] ** np.asarray(m, dtype=float)))
-                             for m, c in p.terms()))
-        return float(p(x[:self.n]))
-
-    def max_abs(self, p: Any) -> float:
-        if self.exact:
-            return max((abs(float(c)) for _, c in p.terms()), default=0.0)
-        return p.max_abs()
-
-
-def _xdeg(p: Any, n: int) -> int:
-    """Total degree of an fmpq_mpoly in its first ``n`` generators."""
-    degs = p.degrees()
-    if not any(degs[n:]):
-        return p.total_degree()
-    return max(sum(m[:n]) for m in p.monoms())
 
 
 def det_c(M: Sequence[Sequence[Any]], zero: Any, is_zero=None) -> Any:
@@ -263,7 +178,7 @@ class JacobianSeries:
         variables (``fmpq_mpoly`` in ``x1..xn`` then parameters, or ``FPoly`` in ``n``
         variables), homogeneous of degree ``a``; ``a = 0`` is ``J(q0)``.
         ``J(q0 + x) = sum_a terms[a](x) / a!``.
-    ops : _Ops
+    ops : pinlocal.rings.ops.PolyOps
     parameters : tuple of str
         Symbolic parameters of the exact ring (empty in floating mode).
     """
@@ -325,10 +240,10 @@ def jacobian_series(mechanism: Mechanism, order: int, *, q: Sequence[float] | No
     n, gamma = mech.n, mech.gamma
     if e.exact:
         ring = e.ring
-        ops = _Ops(True, n, ring.ctx, len(ring.parameters))
+        ops = PolyOps(True, n, ring.ctx, len(ring.parameters))
         params = tuple(ring.parameters)
     else:
-        ops = _Ops(False, n)
+        ops = PolyOps(False, n)
         params = ()
     terms = []
     for a in range(order + 1):
@@ -566,7 +481,7 @@ def _adapted_bases(C: list[list], exact: bool, tol_abs: float):
     return U, W, [flint.fmpq(1)] * rho, detUW
 
 
-def _transform_column(ops: _Ops, Da: list[list], U: list[list], W: list[list], j: int) -> list:
+def _transform_column(ops: PolyOps, Da: list[list], U: list[list], W: list[list], j: int) -> list:
     """``U (D_a W)[:, j]`` for a k x k polynomial matrix ``D_a``."""
     k = len(Da)
     col = [ops.zero() for _ in range(k)]

@@ -47,12 +47,12 @@ import flint
 import numpy as np
 
 from .errors import UnsupportedError
-from .linalg import exact_rank, numerical_rank, pivots, rank_and_singular_values, rref_pivots
+from .linalg import exact_rank, numerical_rank, pivots, rref_pivots
 from .maxrank import max_rank as _max_rank
 from .mechanism import Mechanism
-from .minors import (JacobianSeries, _Ops, jacobian_series, minor_differentials,
-                     seed_minor_count, structure)
+from .minors import JacobianSeries, jacobian_series, minor_differentials, seed_minor_count, structure
 from .rings import FPoly
+from .rings.ops import PolyOps
 from .tolerances import DEFAULT_TOL, Tolerances
 
 __all__ = ["SchurSeries", "schur_complement", "schur_in_u", "StrataResult", "rank_strata", "stratum_equations",
@@ -164,28 +164,6 @@ def _schur(ops: Any, Jx: Any, C0: list[list], rows_p: Sequence[int], cols_p: Seq
             for a, i in enumerate(S_rows)]
 
 
-class _XOps:
-    """Truncated arithmetic on polynomials in ``x`` (wraps :class:`pinlocal.minors._Ops`)."""
-
-    def __init__(self, ops: _Ops, order: int):
-        self.o, self.K = ops, order
-
-    def zero(self):
-        return self.o.zero()
-
-    def is_zero(self, p):
-        return self.o.is_zero(p)
-
-    def scale(self, p, c):
-        return self.o.scale(p, c)
-
-    def mul(self, a, b):
-        return self.o.truncate(a * b, self.K)
-
-    def without_constant(self, p):
-        return self.o.without_constant(p)
-
-
 def schur_complement(mechanism: Mechanism, order: int, *, q: Sequence[float] | None = None,
                      tol: float | None = None, series: JacobianSeries | None = None) -> SchurSeries:
     """Truncated Schur complement of ``J(q0 + x)`` around an invertible ``r x r`` block (module docstring, 1-2).
@@ -211,7 +189,7 @@ def schur_complement(mechanism: Mechanism, order: int, *, q: Sequence[float] | N
     mech = mechanism.substituted() if mechanism.parameters else mechanism
     js = series if series is not None else jacobian_series(mech, order, q=q)
     rows, rows_p, cols_p, S_rows, S_cols, r, C0 = _pivot_block(js, tol)
-    S = _schur(_XOps(js.ops, order), js.taylor(order), C0, rows_p, cols_p, S_rows, S_cols, order, js.exact)
+    S = _schur(js.ops.truncated(order), js.taylor(order), C0, rows_p, cols_p, S_rows, S_cols, order, js.exact)
     return SchurSeries(rank=r, rows=rows, pivot_rows=rows_p, pivot_cols=cols_p,
                        S_rows=S_rows, S_cols=S_cols, S=S, exact=js.exact, order=order, series=js)
 
@@ -251,41 +229,6 @@ def _mat_mul(ops: Any, P: list[list], Q: list[list]) -> list[list]:
 # equations in the kernel coordinates u
 # --------------------------------------------------------------------------
 
-class _UOps:
-    """Truncated arithmetic on the reduction's ``u``-series (fmpq_mpoly in u1..ud, or FPoly)."""
-
-    def __init__(self, exact: bool, d: int, K: int):
-        self.exact, self.d, self.K = exact, d, K
-        self._zero = 0 if exact else FPoly(d)
-
-    def zero(self) -> Any:
-        return self._zero
-
-    def is_zero(self, p: Any) -> bool:
-        if isinstance(p, int):
-            return p == 0
-        return p.is_zero() if self.exact else not any(np.any(v) for v in p.c.values())
-
-    def scale(self, p: Any, c: Any) -> Any:
-        return p * c if self.exact else p * float(c)
-
-    def without_constant(self, p: Any) -> Any:
-        if self.exact:
-            if isinstance(p, int):
-                return 0
-            c = p.to_dict().get((0,) * self.d)
-            return p - c if c else p
-        return FPoly(p.m, {d: v for d, v in p.c.items() if d > 0})
-
-    def mul(self, a: Any, b: Any) -> Any:
-        p = a * b
-        if self.exact:
-            if p.is_zero() or p.total_degree() <= self.K:
-                return p
-            return p.context().from_dict({m: c for m, c in p.to_dict().items() if sum(m) <= self.K})
-        return p.truncate(self.K)
-
-
 def _clean_float(p: FPoly, atol: float) -> FPoly:
     out = {}
     for d, v in p.c.items():
@@ -308,7 +251,7 @@ def schur_in_u(reduction: Any, tol: float, atol: float = 0.0) -> tuple[list, tup
     K = reduction.order
     js = jacobian_series(reduction.mechanism, K, q=reduction.q)
     rows, rows_p, cols_p, S_rows, S_cols, r, C0 = _pivot_block(js, tol)
-    U = _UOps(reduction.exact, reduction.d, K)
+    U = PolyOps(reduction.exact, reduction.d, K=K)
     Jx = js.taylor(K)
     Ju = {}
     for i in rows:
@@ -328,7 +271,7 @@ def minors_in_u(reduction: Any, S: Sequence[Sequence[Any]], p: int, atol: float 
     are formed in ``u``.  Floating coefficients ``<= atol`` are zero.
     """
     K = reduction.order
-    U = _UOps(reduction.exact, reduction.d, K)
+    U = PolyOps(reduction.exact, reduction.d, K=K)
     comp = [list(row) for row in S] if composed else [[reduction.compose(e) for e in row] for row in S]
     if not reduction.exact:
         comp = [[_clean_float(e, atol) for e in row] for row in comp]
@@ -346,7 +289,7 @@ def minors_in_u(reduction: Any, S: Sequence[Sequence[Any]], p: int, atol: float 
     return out
 
 
-def _det_trunc(M: list[list], U: _UOps) -> Any:
+def _det_trunc(M: list[list], U: PolyOps) -> Any:
     """Division-free determinant with truncated products (cofactor expansion, small p)."""
     k = len(M)
     if k == 1:

@@ -78,3 +78,23 @@ def test_analysis_reports_its_tolerances():
     assert a.tolerances.rank == 1e-7 and a.reduction.tolerances == a.tolerances
     doc = analysis_json(a)
     assert doc["tolerances"]["rank"] == 1e-7 and doc["tolerances"] == a.tolerances.as_dict()
+
+
+def test_every_ring_follows_the_protocol_and_the_engine_agrees_on_them():
+    from pinlocal.expansion import expand
+    from pinlocal.rings import (ExactRing, FloatPolyRing, FSeriesRing, NumericRing, QSeriesRing, Ring,
+                                poly_dict)
+    for R in (NumericRing(np.zeros((1, 2))), ExactRing(2), FloatPolyRing(2), QSeriesRing(2, 3),
+              FSeriesRing(2, 3)):
+        assert isinstance(R, Ring)
+    # the engine on exact series in u with x = u (identity) equals the exact polynomial expansion
+    m = pinlocal.load(pinlocal.model_path("four_bar")).substituted()
+    K = 3
+    Q = QSeriesRing(m.n, K, [QSeriesRing(m.n, K).var(i) for i in range(m.n)])
+    Q._joint = [Q.var(i) for i in range(m.n)]
+    es = expand(m, K, ring=Q, check_closure=False)
+    ex = expand(m, K)
+    for k in range(1, K + 1):
+        a = poly_dict(es.loops[0].df[k][0][3], m.n)
+        b = poly_dict(ex.loops[0].df[k][0][3], m.n)
+        assert a == b

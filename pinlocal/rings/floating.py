@@ -1,151 +1,20 @@
-"""Coefficient rings for the expansion engine.
+"""Floating polynomials :class:`FPoly` (one dense coefficient vector per degree) and their ring.
 
-The engine (:mod:`pinlocal.expansion`) is written once over "a commutative
-ring whose elements support ``+``, ``-``, ``*``".  A ring object supplies
-the three things the recursion needs from outside: constants (screw entries),
-the joint variables ``x_j`` of a loop, and zero.  Three rings are provided:
-
-``NumericRing``
-    Elements are float arrays of shape ``(B,)``: the differentials evaluated
-    at ``B`` numeric directions ``x`` at once.
-``ExactRing``
-    Elements are python-flint ``fmpq_mpoly`` in the joint variables followed
-    by the symbolic parameters: exact rational polynomial coefficients.
-``FloatPolyRing``
-    Elements are :class:`FPoly`, dense floating polynomials (one coefficient
-    vector per degree) in the loop's own variables, embedded into all joint
-    variables on output.  Used for models given in floats.
+Used by the engine for models given in floats (:class:`FloatPolyRing`: polynomials in the loop's
+own variables, embedded into all joint variables on output) and by the local systems.
+Coefficient vectors follow :func:`monomials`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
 from itertools import combinations_with_replacement
 from math import comb
-from typing import Any, Iterable, Sequence
+from typing import Any, Sequence
 
-import flint
 import numpy as np
-import sympy as sp
 
-__all__ = ["NumericRing", "ExactRing", "FloatPolyRing", "FPoly", "monomials",
-           "sympy_to_fmpq_mpoly", "fmpq_mpoly_to_sympy"]
+__all__ = ["FloatPolyRing", "FPoly", "monomials"]
 
-
-# --------------------------------------------------------------------------
-# numeric evaluation at many directions
-# --------------------------------------------------------------------------
-
-class NumericRing:
-    """Differentials evaluated at directions ``X`` of shape ``(B, n)``."""
-
-    exact = False
-
-    def __init__(self, X: np.ndarray):
-        X = np.asarray(X, dtype=float)
-        if X.ndim == 1:
-            X = X[None, :]
-        self.X = X
-
-    def constant(self, value: Any, joints: Sequence[int] = ()) -> float:
-        return float(value)
-
-    def zero(self, joints: Sequence[int] = ()) -> float:
-        return 0.0
-
-    def variables(self, joints: Sequence[int]) -> list:
-        return [self.X[:, j] for j in joints]
-
-    def to_array(self, c: Any) -> np.ndarray:
-        """Broadcast a coefficient (scalar or ``(B,)``) to shape ``(B,)``."""
-        return np.broadcast_to(np.asarray(c, dtype=float), (self.X.shape[0],)).copy()
-
-    def scale(self, c: Any, factor: Any) -> Any:
-        return c * float(factor)
-
-
-# --------------------------------------------------------------------------
-# exact polynomials
-# --------------------------------------------------------------------------
-
-def sympy_to_fmpq_mpoly(expr: sp.Expr, ctx: flint.fmpq_mpoly_ctx, symbols: Sequence[sp.Symbol],
-                        offset: int) -> flint.fmpq_mpoly:
-    """Convert a polynomial in ``symbols`` with rational coefficients to ``fmpq_mpoly``.
-
-    ``symbols[i]`` becomes generator ``offset + i`` of ``ctx``.
-    """
-    expr = sp.expand(sp.sympify(expr))
-    if not expr.free_symbols:
-        r = sp.Rational(expr)
-        return ctx.constant(flint.fmpq(int(r.p), int(r.q)))
-    poly = sp.Poly(expr, *symbols)
-    nv = ctx.nvars()
-    out = {}
-    for mon, coeff in poly.terms():
-        e = [0] * nv
-        for i, m in enumerate(mon):
-            e[offset + i] = int(m)
-        r = sp.Rational(coeff)
-        out[tuple(e)] = flint.fmpq(int(r.p), int(r.q))
-    return ctx.from_dict(out)
-
-
-def fmpq_mpoly_to_sympy(p: flint.fmpq_mpoly, gens: Sequence[sp.Symbol]) -> sp.Expr:
-    """Convert ``fmpq_mpoly`` to a sympy expression in ``gens`` (display only)."""
-    out = sp.Integer(0)
-    for mon, c in p.terms():
-        t = sp.Rational(int(c.p), int(c.q))
-        for g, e in zip(gens, mon):
-            if e:
-                t *= g ** int(e)
-        out += t
-    return out
-
-
-class ExactRing:
-    """Exact rational polynomials in ``x_1..x_n`` followed by the parameters."""
-
-    exact = True
-
-    def __init__(self, n: int, parameters: Sequence[str] = ()):
-        self.n = n
-        self.parameters = tuple(parameters)
-        names = tuple(f"x{i + 1}" for i in range(n)) + self.parameters
-        self.ctx = flint.fmpq_mpoly_ctx.get(names, "deglex")
-        self._gens = self.ctx.gens()
-        self._symbols = [sp.Symbol(p) for p in self.parameters]
-        self._zero = self.ctx.constant(0)
-
-    def constant(self, value: Any, joints: Sequence[int] = ()) -> flint.fmpq_mpoly:
-        return sympy_to_fmpq_mpoly(value, self.ctx, self._symbols, self.n)
-
-    def zero(self, joints: Sequence[int] = ()) -> flint.fmpq_mpoly:
-        return self._zero
-
-    def variables(self, joints: Sequence[int]) -> list:
-        return [self._gens[j] for j in joints]
-
-    def scale(self, c: Any, factor: Any) -> Any:
-        if isinstance(factor, sp.Rational):
-            factor = flint.fmpq(int(factor.p), int(factor.q))
-        return c * factor
-
-    def terms(self, c: flint.fmpq_mpoly, joints: Sequence[int] | None = None) -> list[tuple[tuple[int, ...], Any]]:
-        """``[(exponents, fmpq)]``, exponents over the joint variables then the parameters."""
-        if isinstance(c, (int, float)):
-            return [] if c == 0 else [((0,) * self.ctx.nvars(), flint.fmpq(c))]
-        return [(tuple(int(e) for e in m), q) for m, q in c.terms()]
-
-    def sympy(self, c: Any) -> sp.Expr:
-        gens = [sp.Symbol(f"x{i + 1}") for i in range(self.n)] + self._symbols
-        if isinstance(c, int):
-            return sp.Integer(c)
-        return fmpq_mpoly_to_sympy(c, gens)
-
-
-# --------------------------------------------------------------------------
-# floating polynomials
-# --------------------------------------------------------------------------
 
 @lru_cache(maxsize=None)
 def monomials(m: int, d: int) -> np.ndarray:

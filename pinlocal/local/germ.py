@@ -1,0 +1,190 @@
+"""Real local dimension, half-branches and type of ``{g = 0}`` at ``0 in R^d`` (:mod:`pinlocal.local` step 3).
+
+:func:`germ` dispatches: ``d = 0`` and vanishing equations directly, equations with a linear part
+eliminated first (implicit function theorem on truncated series, :func:`_eliminate`), ``d = 1``
+from the lowest order, ``d = 2`` by :mod:`.puiseux`, ``d >= 3`` by :mod:`.germ_numeric`.
+"""
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import flint
+import numpy as np
+
+from ..linalg import numerical_rank, pivots as _pivots, rref_pivots as _rref_pivots
+from ..rings import (FSeriesRing, QSeriesRing, compose_terms, export, float_coeff_matrix, is_zero,
+                     linear_combination, poly_dict, to_fmpq)
+from ..tolerances import Tolerances
+from .germ_numeric import _germ_high
+from .germ_types import ConeLine, Germ, HalfBranch, _series_mul
+from .puiseux import _germ2
+
+__all__ = ["germ"]
+
+
+def _as_dicts(equations: Sequence[Any], d: int, order: int, exact: bool) -> list[dict]:
+    out = []
+    for p in equations:
+        dct = poly_dict(p, d)
+        dd = {}
+        for m, c in dct.items():
+            if sum(m) > order:
+                continue
+            c = to_fmpq(c) if exact else float(c)
+            if c != 0:
+                dd[tuple(m)] = c
+        if dd:
+            out.append(dd)
+    return out
+
+
+def _clean(eqs: list[dict], tol: float) -> list[dict]:
+    """Float equations: drop coefficients below ``tol`` times the largest of that equation."""
+    out = []
+    for e in eqs:
+        vals = [abs(v) for v in e.values() if not isinstance(v, flint.fmpq)]
+        if not vals:
+            out.append(e)
+            continue
+        s = max(vals)
+        f = {m: v for m, v in e.items() if abs(v) > tol * s}
+        if f:
+            out.append(f)
+    return out
+
+
+def germ(equations_in_u: Sequence[Any], d: int, order: int, exact: bool,
+         tol: "float | Tolerances | None" = None) -> Germ:
+    """Real local dimension, half-branches and type of ``{g = 0}`` at ``0 in R^d`` (module docstring, 3).
+
+    Parameters
+    ----------
+    equations_in_u : sequence
+        Power series in ``u_1..u_d`` known through total degree ``order``: ``fmpq_mpoly``
+        (exact), :class:`pinlocal.rings.FPoly`, or ``{exponents: coefficient}`` dicts.
+    d : int
+    order : int
+    exact : bool
+        Coefficients are exact rationals (decisions exact where the tangent data are rational).
+    tol : float or Tolerances, optional
+        Relative zero tolerance for floating coefficients (default :data:`DEFAULT_TOL`); a
+        :class:`~pinlocal.tolerances.Tolerances` sets every threshold of the germ algorithms.
+
+    Returns
+    -------
+    Germ
+
+    Raises
+    ------
+    UnsupportedError
+        When the available order does not determine the answer (e.g. a multiple
+        component not resolved through degree ``order``) or ``d >= 3`` with no linear
+        equation left to eliminate.
+
+    Examples
+    --------
+    >>> germ([{(0, 2): 1, (3, 0): -1}], 2, 6, exact=True).type      # y^2 = x^3
+    'cusp'
+    >>> germ([{(0, 2): 1, (2, 0): 1}], 2, 6, exact=True).local_dimension   # x^2 + y^2 = 0
+    0
+    """
+    tols = Tolerances.coerce(tol)
+    eqs = _as_dicts(equations_in_u, d, order, exact)
+    if not exact:
+        eqs = _clean(eqs, tols.zero)
+    return _germ(eqs, d, order, exact, tols)
+
+
+def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> Germ:
+    """Dispatch on ``d`` and the lowest order ``m_min`` (module docstring, 3). eqs: ``{exponents: coeff}``."""
+    if d == 0:
+        return Germ(0, [], "isolated", order, None, [], 1, 0, 0)
+    if not eqs:
+        hb = []
+        if d == 1:
+            hb = [HalfBranch(np.array([1.0]), True, 1, np.array([[0.0, 1.0]])),
+                  HalfBranch(np.array([-1.0]), True, 1, np.array([[0.0, -1.0]]))]
+        return Germ(d, hb, "regular", order, None, [], 1, d, d)
+    mins = [min(sum(m) for m in e) for e in eqs]
+    m_min = min(mins)
+    if m_min == 0:
+        return Germ(0, [], "isolated", order, 0, [], 1, 0, d)    # 0 is not even a solution
+    if m_min == 1:
+        return _eliminate(eqs, d, order, exact, tols)
+    if d == 1:
+        return Germ(0, [], "isolated", order, m_min, [ConeLine(np.array([1.0]), (1,), m_min)], m_min, 0, 1)
+    if d == 2:
+        return _germ2(eqs, order, exact, tols, m_min)
+    return _germ_high(eqs, d, order, m_min, tols)
+
+
+def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> Germ:
+    """Equations with non-zero linear parts: solve them for as many coordinates (IFT), recurse."""
+    lin = [[e.get(tuple(1 if k == i else 0 for k in range(d)), 0) for i in range(d)] for e in eqs]
+    if exact:
+        A = flint.fmpq_mat([[to_fmpq(v) for v in row] for row in lin])
+        rows = _rref_pivots(A.transpose())
+        piv = _rref_pivots(flint.fmpq_mat([lin[i] for i in rows]))
+    else:
+        Af = np.array(lin, dtype=float)
+        rk = numerical_rank(Af, tols.rank)
+        rows = _pivots(Af.T, rk, exact=False)
+        piv = _pivots(Af[rows], rk, exact=False)
+    rho = len(rows)
+    free = [i for i in range(d) if i not in piv]
+    d2 = d - rho
+    if d2 == 0:      # every coordinate is eliminated: the linear parts alone make 0 isolated
+        return Germ(0, [], "isolated", order, 1, [], 1, 0, d, sequence=[(1, 0)])
+    R = QSeriesRing(d2, order) if exact else FSeriesRing(d2, order)
+    if exact:
+        Mi = flint.fmpq_mat([[to_fmpq(lin[a][b]) for b in piv] for a in rows]).inv()
+        Mi = [[Mi[i, k] for k in range(rho)] for i in range(rho)]
+    else:
+        Mi = np.linalg.inv(np.array([[lin[a][b] for b in piv] for a in rows], dtype=float)).tolist()
+    us: list[Any] = [0] * d
+    for k, f in enumerate(free):
+        us[f] = R.var(k)
+    for _ in range(order):
+        vals = [compose_terms(eqs[a], us, R) for a in rows]
+        corr = [linear_combination(Mi[i], vals) for i in range(rho)]
+        if all(is_zero(c) for c in corr):
+            break
+        for i, p in enumerate(piv):
+            us[p] = us[p] - corr[i] if not is_zero(corr[i]) else us[p]
+    rest = [compose_terms(eqs[a], us, R) for a in range(len(eqs)) if a not in rows]
+    sub = _as_dicts([export(v, R) for v in rest if not is_zero(v)], d2, order, exact)
+    if not exact:
+        sub = _clean(sub, tols.zero)
+    inner = _germ(sub, d2, order, exact, tols)
+    # map back through v -> u(v)
+    C, E = float_coeff_matrix(us, R, d)
+    lin_map = np.zeros((d, d2))
+    for k in range(d2):
+        e = tuple(1 if i == k else 0 for i in range(d2))
+        idx = [tuple(r) for r in E.tolist()].index(e) if d2 else None
+        lin_map[:, k] = C[:, idx]
+    hbs = []
+    for h in inner.half_branches:
+        co = _compose_float_series(C, E, h.coeffs)
+        t = lin_map @ h.tangent
+        hbs.append(HalfBranch(t / np.linalg.norm(t), h.smooth, h.ramification, co))
+    lines = []
+    for ln in inner.cone_lines:
+        v = lin_map @ ln.direction
+        lines.append(ConeLine(v / np.linalg.norm(v), None, ln.contact))
+    return Germ(inner.local_dimension, hbs, inner.type, order, inner.min_order, lines,
+                inner.cone_order, inner.cone_dimension, d)
+
+
+def _compose_float_series(C: np.ndarray, E: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``sum_m C[:, m] v(tau)^E[m]`` for series ``v`` of shape ``(d2, L)``; shape ``(d, L)``."""
+    L = v.shape[1]
+    out = np.zeros((C.shape[0], L))
+    for m, e in enumerate(E.tolist()):
+        t = np.zeros(L)
+        t[0] = 1.0
+        for i, k in enumerate(e):
+            for _ in range(k):
+                t = _series_mul(t, v[i], L)
+        out += np.outer(C[:, m], t)
+    return out
