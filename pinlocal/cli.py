@@ -226,6 +226,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("show", help="meshcat scene of the configuration and its candidate motions")
     _common(p, json_flag=False)
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained static page instead of serving")
+    p.add_argument("--png", metavar="OUT.png",
+                   help="write a static picture (PNG or SVG, no browser needed): one panel per curve of motion")
     p.add_argument("--steps", type=int, default=None, metavar="K",
                    help="points traced along each candidate motion (default 30)")
     p.add_argument("--step", type=float, default=None, metavar="H",

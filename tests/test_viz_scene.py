@@ -139,3 +139,59 @@ def test_four_bar_page_one_curve_visible_distinct_colours_kind_of_point():
     # joints 1 and 3 share a place: one label "1*, 3*"
     labels = [c["path"] for c in _commands(html) if c["type"] == "set_object" and "/labels/" in c["path"]]
     assert sorted(p.rsplit("/", 1)[1] for p in labels) == ["1_3", "2", "4"]
+
+
+# ------------------------------------------------------------------ static pictures (matplotlib, no browser)
+
+def _pixels(path):
+    import matplotlib.image as mpimg
+    return mpimg.imread(str(path))[..., :3]
+
+
+def _has_color(img, c, tol=0.06, min_count=20):
+    rgb = np.array(pr.rgb(c))
+    return int(np.count_nonzero(np.all(np.abs(img - rgb) < tol, axis=-1))) >= min_count
+
+
+def test_picture_of_the_folded_four_bar(tmp_path):
+    from pinlocal.viz.picture import scene_picture
+    m = _model("four_bar")
+    info = scene_picture(m, str(tmp_path / "fb.png"), motions=candidate_motions(m, steps=8))
+    assert info.panels == ["A", "B"] and len(set(info.colors)) == 2 and info.singular_joints == [0, 1, 2, 3]
+    img = _pixels(tmp_path / "fb.png")
+    assert _has_color(img, pr.HIGHLIGHT)                       # the singular joints
+    for c in info.colors:                                      # each curve's joint paths, in its colour
+        assert _has_color(img, c)
+    five = _model("five_bar")
+    info = scene_picture(five, str(tmp_path / "five.svg"), motions=candidate_motions(five, steps=4))
+    text = (tmp_path / "five.svg").read_text(encoding="utf-8")
+    assert info.singular_joints == [] and "regular point" in text
+    scene_picture(five, str(tmp_path / "five.png"), motions=candidate_motions(five, steps=4))
+    assert not _has_color(_pixels(tmp_path / "five.png"), pr.HIGHLIGHT, min_count=1)   # nothing singular
+
+
+def test_cli_show_png(tmp_path, capsys):
+    from pinlocal.cli import main
+    out = tmp_path / "dw.png"
+    assert main(["show", pinlocal.model_path("double_watt"), "--png", str(out), "--steps", "6"]) == 0
+    assert open(out, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    capsys.readouterr()
+    assert main(["show", pinlocal.model_path("double_watt"), "--png", str(tmp_path / "x.pdf")]) == 2
+    assert main(["show", pinlocal.model_path("double_watt"), "--png", str(tmp_path / "no" / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert "x.pdf" in err and "no/x.png" in err and "Traceback" not in err
+
+
+@pytest.mark.skipif(not __import__("os").path.isdir(__import__("conftest").SHARED_CORPUS),
+                    reason="robot corpus not available")
+def test_picture_of_a_robot_uses_its_meshes(tmp_path):
+    import os
+    from conftest import SHARED_CORPUS
+    from pinlocal.assembly import assemble
+    from pinlocal.viz.picture import scene_picture
+    m = assemble(pinlocal.load(os.path.join(SHARED_CORPUS, "5bar_linkage", "robot.urdf")))
+    info = scene_picture(m, str(tmp_path / "r.png"), motions=candidate_motions(m, steps=4))
+    img = _pixels(tmp_path / "r.png")
+    # the meshes cover a good part of the panels (the background is white)
+    assert np.mean(np.any(img < 0.9, axis=-1)) > 0.05
+    assert len(info.panels) == 3 and info.singular_joints == []

@@ -28,6 +28,7 @@ neighbours' anchors.
 """
 from __future__ import annotations
 
+import sys
 from collections import deque
 from dataclasses import dataclass
 
@@ -36,7 +37,8 @@ import numpy as np
 from ..mechanism import Mechanism
 from ..screws import exp_screw
 
-__all__ = ["Body", "LinkageGeometry", "linkage_geometry", "body_placements", "joint_lines"]
+__all__ = ["Body", "LinkageGeometry", "linkage_geometry", "body_placements", "joint_lines", "joint_points",
+           "bar_radius", "view_direction", "robot_visuals"]
 
 
 @dataclass(frozen=True)
@@ -285,3 +287,41 @@ def joint_lines(geom: LinkageGeometry) -> list[tuple[int, int, int]]:
             pairs = list(zip(ring, ring[1:] + ring[:1]))
         out.extend((i, a, c) for a, c in pairs)
     return out
+
+
+def bar_radius(geom: LinkageGeometry) -> float:
+    """Bar radius: a fraction of the linkage size, capped by the typical link length."""
+    lengths = [float(np.linalg.norm(geom.anchors[a] - geom.anchors[b])) for _, a, b in joint_lines(geom)]
+    typical = float(np.median(lengths)) if lengths else geom.scale
+    return min(0.025 * geom.scale, 0.08 * typical)
+
+
+def joint_points(mech: Mechanism, geom: LinkageGeometry, q: np.ndarray) -> np.ndarray:
+    """World positions of the joint anchors at ``q`` (each carried by its first body), shape (n, 3)."""
+    G = body_placements(geom, mech, q)
+    return np.array([G[geom.joint_bodies[j][0]][:3, :3] @ geom.anchors[j] + G[geom.joint_bodies[j][0]][:3, 3]
+                     for j in range(mech.n)]).reshape(-1, 3)
+
+
+def view_direction(geom: LinkageGeometry) -> np.ndarray:
+    """Where the camera looks from: a planar linkage face-on (slightly tilted), a spatial one obliquely."""
+    if geom.normal is not None and abs(geom.normal[2]) > 0.9:
+        return np.array([0.0, -0.35, 1.0])          # planar in xy: from above, slightly tilted
+    if geom.normal is not None:
+        return geom.normal + np.array([0.0, 0.0, 0.3])
+    return np.array([0.6, -1.0, 0.7])
+
+
+def robot_visuals(mech: Mechanism):
+    """``(robot, visual_model)`` when the mechanism is a robot with mesh geometry, else None."""
+    robot = getattr(mech, "robot", None)
+    if robot is None or not hasattr(robot, "visual_model") or not hasattr(robot, "pin_configuration"):
+        return None
+    try:
+        vm = robot.visual_model()
+    except Exception as exc:   # noqa: BLE001 - meshes missing: fall back to generated geometry
+        print(f"pinlocal: robot meshes unavailable ({exc}); drawing generated geometry", file=sys.stderr)
+        return None
+    if vm is None or len(vm.geometryObjects) == 0:
+        return None
+    return robot, vm

@@ -20,9 +20,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import Sequence
+
 import numpy as np
 
-__all__ = ["MotionGroup", "motion_groups", "point_kind"]
+from ..motions import candidate_motions
+from ..singular_part import singular_part
+from .primitives import palette
+
+__all__ = ["ScenePlan", "scene_plan", "MotionGroup", "motion_groups", "point_kind", "joint_labels", "label_key", "SHORT_NAMES"]
+
+SHORT_NAMES = 6      # joint names up to this length label the joints; longer ones: x1, x2, ... and a key
 
 _PARALLEL = 0.999
 
@@ -152,3 +160,81 @@ def point_kind(motions) -> str:
     if t and t != "regular" and dof is not None:
         text += f"; local DOF {dof}"
     return text
+
+
+def _short(names) -> bool:
+    return max((len(x) for x in names), default=0) <= SHORT_NAMES
+
+
+def label_key(names) -> str:
+    """``"x1 = mot1_rod1, x2 = ..."`` when the labels are variables (long joint names), else ``""``."""
+    return "" if _short(names) else "labels: " + ", ".join(f"x{i + 1} = {nm}" for i, nm in enumerate(names))
+
+
+def joint_labels(points: np.ndarray, names, mobile: set, tol: float) -> list[tuple[list[int], str]]:
+    """One label per place: joints closer than ``tol`` share it (``"1*, 3*"``; ``*``: in supp ker J).
+
+    Short joint names label the joints; long ones (robots) are replaced by the
+    joint variables ``x_i`` (see :func:`label_key`), so that labels stay small.
+    """
+    short = _short(names)
+    out: list[list[int]] = []
+    for j, p in enumerate(points):
+        for js in out:
+            if np.linalg.norm(points[js[0]] - p) <= tol:
+                js.append(j)
+                break
+        else:
+            out.append([j])
+    star = lambda j: "*" if j in mobile else ""
+    if short:
+        return [(js, ", ".join(names[j] + star(j) for j in js)) for js in out]
+    return [(js, ",".join(f"x{j + 1}{star(j)}" for j in js)) for js in out]
+
+
+@dataclass(frozen=True)
+class ScenePlan:
+    """Everything a picture of a configuration needs, decided once for the page and the PNG.
+
+    Attributes
+    ----------
+    mechanism : Mechanism
+        Parameters substituted.
+    q0 : ndarray (n,)
+    motions : MotionSet
+    singular : SingularPart
+    mobile : frozenset of int
+        Joints in the support of ``ker J(q0)``.
+    groups : list of MotionGroup
+    skipped : list of str
+    colors : list of int
+        One distinct colour per group.
+    """
+
+    mechanism: object
+    q0: np.ndarray
+    motions: object
+    singular: object
+    mobile: frozenset
+    groups: list
+    skipped: list
+    colors: list
+
+
+def scene_plan(mech, q: Sequence[float] | None = None, motions=None, singular=None) -> ScenePlan:
+    """Check that ``q`` closes the loops; the curves to show, their colours, mobile and singular joints.
+
+    ``motions`` (:func:`pinlocal.motions.candidate_motions`) and ``singular``
+    (:func:`pinlocal.singular_part.singular_part`) are computed when not given.
+    """
+    m = mech.substituted() if mech.parameters else mech
+    q0 = m.configuration(q)
+    m.require_closed(q0)
+    if motions is None:
+        motions = candidate_motions(m, q0)
+    if singular is None:
+        singular = singular_part(m, q0)
+    N = motions.kernel
+    mobile = frozenset(j for j in range(m.n) if N.shape[1] and float(np.max(np.abs(N[j]))) > 1e-8)
+    groups, skipped = motion_groups(motions)
+    return ScenePlan(m, q0, motions, singular, mobile, groups, skipped, palette(len(groups)))

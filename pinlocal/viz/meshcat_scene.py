@@ -55,10 +55,12 @@ import numpy as np
 from ..errors import ModelError
 from ..mechanism import Mechanism
 from ..motions import MotionSet, candidate_motions
-from ..singular_part import SingularPart, singular_part
+from ..singular_part import SingularPart
 from . import primitives as pr
-from .geometry import LinkageGeometry, body_placements, joint_lines, linkage_geometry
-from .groups import MotionGroup, motion_groups, point_kind
+from .geometry import (LinkageGeometry, bar_radius, body_placements, joint_lines, joint_points, linkage_geometry,
+                       robot_visuals, view_direction)
+from .picture import scene_picture
+from .groups import MotionGroup, joint_labels, label_key, point_kind, scene_plan
 
 __all__ = ["build_scene", "scene_html", "scene_iframe", "network_references", "show_command", "SceneInfo"]
 
@@ -162,13 +164,6 @@ def _layers(geom: LinkageGeometry, radius: float) -> np.ndarray:
     return off
 
 
-def _bar_radius(geom: LinkageGeometry) -> float:
-    """Bar radius: a fraction of the linkage size, capped by the typical link length."""
-    lengths = [float(np.linalg.norm(geom.anchors[a] - geom.anchors[b])) for _, a, b in joint_lines(geom)]
-    typical = float(np.median(lengths)) if lengths else geom.scale
-    return min(0.025 * geom.scale, 0.08 * typical)
-
-
 def _joint_color(j: int, mobile: set[int], singular: set[int]) -> int:
     return pr.HIGHLIGHT if j in singular else (_MOBILE_JOINT if j in mobile else _LOCKED_JOINT)
 
@@ -176,7 +171,7 @@ def _joint_color(j: int, mobile: set[int], singular: set[int]) -> int:
 def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile: set[int], singular: set[int],
                   color: int | None = None, opacity: float = 1.0) -> None:
     """Bars and joints of every body under ``root/<body>`` (reference geometry)."""
-    r = _bar_radius(geom)
+    r = bar_radius(geom)
     off = _layers(geom, r)
     for k, (i, a, b) in enumerate(joint_lines(geom)):
         body = geom.bodies[i]
@@ -196,54 +191,13 @@ def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile
             pr.joint_marker(node, p + 0.5 * (lo + hi) * e, e, "revolute", 1.7 * r, hi - lo, c, opacity)
 
 
-def _joint_points(mech: Mechanism, geom: LinkageGeometry, q: np.ndarray) -> np.ndarray:
-    """World positions of the joint anchors at ``q`` (each carried by its first body), shape (n, 3)."""
-    G = body_placements(geom, mech, q)
-    return np.array([G[geom.joint_bodies[j][0]][:3, :3] @ geom.anchors[j] + G[geom.joint_bodies[j][0]][:3, 3]
-                     for j in range(mech.n)]).reshape(-1, 3)
-
-
-def _view_direction(geom: LinkageGeometry) -> np.ndarray:
-    if geom.normal is not None and abs(geom.normal[2]) > 0.9:
-        return np.array([0.0, -0.35, 1.0])          # planar in xy: from above, slightly tilted
-    if geom.normal is not None:
-        return geom.normal + np.array([0.0, 0.0, 0.3])
-    return np.array([0.6, -1.0, 0.7])
-
-
 # --------------------------------------------------------------------------
 # labels
 # --------------------------------------------------------------------------
 
-def _label_groups(points: np.ndarray, names: Sequence[str], mobile: set[int], tol: float
-                  ) -> list[tuple[list[int], str]]:
-    """Joints at one place share one label ``"1*, 3*"`` (``*``: in supp ker J)."""
-    out: list[tuple[list[int], str]] = []
-    for j, p in enumerate(points):
-        for js, _ in out:
-            if np.linalg.norm(points[js[0]] - p) <= tol:
-                js.append(j)
-                break
-        else:
-            out.append(([j], ""))
-    return [(js, _compact([names[j] + ("*" if j in mobile else "") for j in js])) for js, _ in out]
-
-
-def _compact(labels: list[str]) -> str:
-    """``["free1_rod1*", "free1_rod2*"]`` -> ``"free1_rod1*/2*"``: one shared prefix, written once."""
-    if len(labels) == 1:
-        return labels[0]
-    k = len(os.path.commonprefix(labels))
-    while k and labels[0][k - 1].isdigit():      # never split a number
-        k -= 1
-    if k < 3:
-        return ", ".join(labels)
-    return labels[0] + "/" + "/".join(t[k:] for t in labels[1:])
-
-
 def _draw_labels(vis, points: np.ndarray, names: Sequence[str], mobile: set[int], view: pr.View,
                  height: float, clearance: float) -> list[tuple[list[int], str, np.ndarray]]:
-    groups = _label_groups(points, names, mobile, 1e-6 * max(view.radius, 1e-12))
+    groups = joint_labels(points, names, mobile, 1e-6 * max(view.radius, 1e-12))
     anchors = np.array([points[js[0]] for js, _ in groups]).reshape(-1, 3)
     where = pr.place_labels(anchors, [t for _, t in groups], view.right, view.up, height, obstacles=points,
                             clearance=clearance)
@@ -258,21 +212,6 @@ def _draw_labels(vis, points: np.ndarray, names: Sequence[str], mobile: set[int]
 # --------------------------------------------------------------------------
 # robots with their own meshes
 # --------------------------------------------------------------------------
-
-def _robot_visuals(mech: Mechanism):
-    """``(robot, visual_model)`` when the mechanism is a robot with mesh geometry, else None."""
-    robot = getattr(mech, "robot", None)
-    if robot is None or not hasattr(robot, "visual_model") or not hasattr(robot, "pin_configuration"):
-        return None
-    try:
-        vm = robot.visual_model()
-    except Exception as exc:   # noqa: BLE001 - meshes missing: fall back to generated geometry
-        print(f"pinlocal: robot meshes unavailable ({exc}); drawing generated geometry", file=sys.stderr)
-        return None
-    if vm is None or len(vm.geometryObjects) == 0:
-        return None
-    return robot, vm
-
 
 def _robot_points(robot, vm, configurations: Sequence[np.ndarray]) -> np.ndarray:
     """Corners of every visual's local bounding box at the configurations (for the camera)."""
@@ -349,27 +288,18 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
     SceneInfo
     """
     meshcat, _, _ = _meshcat()
-    m = mech.substituted() if mech.parameters else mech
-    q0 = m.configuration(q)
-    m.require_closed(q0)
-    if motions is None:
-        motions = candidate_motions(m, q0)
-    if singular is None:
-        singular = singular_part(m, q0)
-    N = motions.kernel
-    mobile = {j for j in range(m.n) if N.shape[1] and float(np.max(np.abs(N[j]))) > 1e-8}
-    sing = set(singular.joints)
-    groups, skipped = motion_groups(motions)
-    colors = pr.palette(len(groups))
+    plan = scene_plan(mech, q, motions, singular)
+    m, q0, motions, singular = plan.mechanism, plan.q0, plan.motions, plan.singular
+    mobile, sing, groups, skipped, colors = set(plan.mobile), set(singular.joints), plan.groups, plan.skipped, plan.colors
     paths = [f"pinlocal/motions/{g.label}" for g in groups]
     vis["pinlocal"].delete()
     anim = meshcat.animation.Animation(default_framerate=fps)
     geom = linkage_geometry(m)
     every = np.vstack([q0[None, :]] + [g.frames for g in groups])
-    robot = _robot_visuals(mech)
+    robot = robot_visuals(mech)
     if robot is not None:
         rb, vm = robot
-        view = pr.fit_view(_robot_points(rb, vm, every[:: max(1, len(every) // 40)]), _view_direction(geom))
+        view = pr.fit_view(_robot_points(rb, vm, every[:: max(1, len(every) // 40)]), view_direction(geom))
         pr.apply_view(vis, view)
         _robot_copy(vis, rb, vm, "pinlocal/linkage").display(rb.pin_configuration(q0))
         for g, c, path in zip(groups, colors, paths):
@@ -378,7 +308,7 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
             _robot_tracks(vis, ghost, rb, g.frames, anim)
         _robot_joint_marks(vis, m, geom, q0, mobile, sing, view)
     else:
-        view = pr.fit_view(np.vstack([_joint_points(m, geom, x) for x in every]), _view_direction(geom))
+        view = pr.fit_view(np.vstack([joint_points(m, geom, x) for x in every]), view_direction(geom))
         pr.apply_view(vis, view)
         _draw_linkage(vis, geom, m, "pinlocal/linkage", mobile, sing)
         G0 = body_placements(geom, m, q0)
@@ -389,8 +319,8 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
             for i, b in enumerate(geom.bodies):
                 vis[f"{path}/{b.name}"].set_transform(G0[i])
                 pr.track(anim, vis, f"{path}/{b.name}", [body_placements(geom, m, x)[i] for x in g.frames])
-    marker = 1.7 * _bar_radius(geom) if robot is None else 0.03 * view.radius
-    _draw_labels(vis, _joint_points(m, geom, q0), m.joint_names, mobile, view, 0.06 * view.radius, marker)
+    marker = 1.7 * bar_radius(geom) if robot is None else 0.03 * view.radius
+    _draw_labels(vis, joint_points(m, geom, q0), m.joint_names, mobile, view, 0.06 * view.radius, marker)
     for path in paths[1:]:
         vis[path].set_property("visible", False)
     if groups:
@@ -403,7 +333,7 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
 def _robot_joint_marks(vis, m: Mechanism, geom: LinkageGeometry, q0: np.ndarray, mobile: set[int],
                        sing: set[int], view: pr.View) -> None:
     """Small spheres at the joints of a robot drawn with its meshes (colour: singular / mobile / locked)."""
-    P = _joint_points(m, geom, q0)
+    P = joint_points(m, geom, q0)
     for j, p in enumerate(P):
         pr.sphere(vis[f"pinlocal/joints/{m.joint_names[j]}"], p, 0.03 * view.radius, _joint_color(j, mobile, sing))
 
@@ -423,6 +353,9 @@ def _legend(m: Mechanism, motions: MotionSet, groups: list[MotionGroup], colors:
     if sing:
         rows.append((f"magenta: singular part, rank drop {singular.defect} "
                      f"(joints {joints(sing)})", pr.HIGHLIGHT))
+    key = label_key(names)
+    if key:
+        rows.append((key, None))
     if motions.note:
         rows.append((motions.note, None))
     rows.extend((t, None) for t in skipped)
@@ -499,7 +432,7 @@ def scene_iframe(mech: Mechanism, q: Sequence[float] | None = None, motions: Mot
 
 
 def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
-    """``pinlocal show MODEL [--html OUT.html] [--order N] [--steps K] [--step H] [--at Q] [--assemble]``."""
+    """``pinlocal show MODEL [--html OUT.html] [--png OUT.png] [--order N] [--steps K] [--step H] [--at Q]``."""
     steps = getattr(args, "steps", None) or 30
     step = getattr(args, "step", None) or 0.025
     if steps < 1 or not step > 0:
@@ -510,16 +443,28 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
             out = open(args.html, "w", encoding="utf-8")
         except OSError as exc:
             raise ModelError(f"--html {args.html}: {exc.strerror}") from None
+    png = getattr(args, "png", None)
+    if png:
+        if os.path.splitext(png)[1].lower() not in (".png", ".svg"):
+            raise ModelError(f"--png {png}: expected a .png or .svg file name")
+        try:
+            open(png, "ab").close()
+        except OSError as exc:
+            raise ModelError(f"--png {png}: {exc.strerror}") from None
     motions = candidate_motions(mech, q, order=getattr(args, "order", None), tol=getattr(args, "tol", None),
                                 steps=steps, step_size=step)
     for mo in motions.motions:
         worst = float(np.max(mo.residuals))
         print(f"{mo.label}: {len(mo.q) - 1} steps, closure residual <= {worst:.1e}"
               f"{'' if mo.complete else ' (stopped early)'}", file=sys.stderr)
+    if png:
+        scene_picture(mech, png, q, motions)
+        print(png)
     if out is not None:
         with out:
             out.write(scene_html(mech, q, motions))
         print(args.html)
+    if png or out is not None:
         return 0
     with _visualizer() as vis:
         info = build_scene(vis, mech, q, motions)

@@ -163,10 +163,10 @@ def _predictor_from(motion, system, h):
     return motion.tangent
 
 
-def _save(fig, out: str, flag: str = "") -> str:
-    """Write and close a matplotlib figure; an unwritable path is one ModelError line."""
+def save_figure(fig, out: str, flag: str = "", rect=None) -> str:
+    """Write and close a matplotlib figure (tight layout within ``rect``); an unwritable path is one ModelError line."""
     import matplotlib.pyplot as plt
-    fig.tight_layout()
+    fig.tight_layout(rect=rect)
     try:
         fig.savefig(out)
     except OSError as exc:
@@ -211,7 +211,7 @@ def draw_section(section: Section, mech: Mechanism, out: str, title: str | None 
                  + ("\n" + textwrap.fill(section.note, 80) if section.note else ""), fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="best")
-    return _save(fig, out, "--out ")
+    return save_figure(fig, out, "--out ")
 
 
 def draw_configurations(mech: Mechanism, configurations: Sequence[np.ndarray], labels: Sequence[str],
@@ -276,7 +276,7 @@ def draw_configurations(mech: Mechanism, configurations: Sequence[np.ndarray], l
         ax.axis("off")
     if title:
         fig.suptitle(title, fontsize=9)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def plot_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
