@@ -51,6 +51,7 @@ from .linalg import exact_rank, kernel_basis, pivots
 from .local import exact_jacobian, to_fmpq
 from .mechanism import Loop, Mechanism
 from .motions import LoopClosure, correct
+from .units import characteristic_length
 
 __all__ = ["Actuation", "LockedAnalysis", "Output", "actuation_analysis", "analyze", "resolve_inputs",
            "resolve_outputs", "output_jacobian", "locked_linkage", "welded_linkage", "first_order",
@@ -154,14 +155,8 @@ def _prismatic(mech: Mechanism) -> np.ndarray:
 
 
 def _length_scale(mech: Mechanism) -> float:
-    """Characteristic length: RMS distance of the revolute axes from their centroid (1 if undefined)."""
-    Y = mech.screw_array()
-    rot = ~_prismatic(mech)
-    if rot.sum() < 2:
-        return 1.0
-    P = np.cross(Y[rot, :3], Y[rot, 3:]) / np.sum(Y[rot, :3] ** 2, axis=1, keepdims=True)
-    L = float(np.sqrt(np.mean(np.sum((P - P.mean(axis=0)) ** 2, axis=1))))
-    return L if L > 1e-300 else 1.0
+    """The model's characteristic length (:func:`pinlocal.units.characteristic_length`)."""
+    return characteristic_length(mech)[0]
 
 
 def _dimensionless(mech: Mechanism, M: np.ndarray, L: float) -> np.ndarray:
@@ -235,7 +230,7 @@ def nearby_points(a: Analysis, count: int = _SAMPLES, radius: float = _RADIUS, s
     red = a.reduction
     if red.d == 0 or a.local_dof == 0:
         return []
-    system = LoopClosure.at(a.mechanism, red.q)
+    system = LoopClosure.at(a.mechanism, a.q)
     rng = np.random.default_rng(seed)
     pts: list[np.ndarray] = []
     for k in range(4 * count):
@@ -246,9 +241,9 @@ def nearby_points(a: Analysis, count: int = _SAMPLES, radius: float = _RADIUS, s
             xp = a.branches[k % len(a.branches)].predict(r)
         else:
             u = rng.standard_normal(red.d)
-            xp = red.x_at(r * u / np.linalg.norm(u))
+            xp = a.units.to_model(red.x_at(r * u / np.linalg.norm(u)))   # the reduction is dimensionless
         x, _, ok = correct(system, xp)
-        nx = float(np.linalg.norm(x))
+        nx = float(np.linalg.norm(a.units.to_dimensionless(x)))      # rad, characteristic lengths
         if ok and 0.05 * radius < nx < 5 * radius:
             pts.append(system.q0 + x)
     return pts
@@ -413,6 +408,15 @@ class Actuation:
         """Rank of J below its generic value near q0 (Zlatanov's constraint singularity)."""
         return self.at.kernel > self.generic.kernel
 
+    @property
+    def uncertain(self) -> list[str]:
+        """Why an answer rests on an assumption or an undecided analysis (empty: none)."""
+        out = list(self.notes)
+        for what, lk in (("inputs locked", self.locked), ("outputs fixed", self.welded)):
+            if lk is not None and (lk.slice or lk.type == "undetermined"):
+                out.append(f"{what}: {lk.note}")
+        return out
+
     def json(self) -> dict:
         return actuation_json(self)
 
@@ -511,7 +515,7 @@ def actuation_analysis(a: Analysis, inputs: Sequence[str] | None = None, outputs
     outs = resolve_outputs(mech, outputs)
     idx = [mech.joint_index(nm) for nm in names]
     tol = a.tol
-    q = a.reduction.q
+    q = a.q                                   # model units (None: the reference configuration)
     qv = mech.configuration(q)
     at = first_order(mech, q, idx, outs, tol, exact=bool(a.exact))
     pts = nearby_points(a)
@@ -591,7 +595,10 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         raise ModelError(f"{mechanism.source or mechanism.name}: --outputs needs inputs "
                          "(--inputs, TOML `actuated = true` or the closure YAML's name_mot)")
     act = actuation_analysis(a, inputs, outputs, order=None)
-    return replace(a, actuation=act) if act is not None else a
+    if act is None:
+        return a
+    extra = [f"actuation: {t}" for t in act.uncertain]
+    return replace(a, actuation=act, notes=list(a.notes) + extra, certified=bool(a.certified and not extra))
 
 
 # ----------------------------------------------------------------------------- output
