@@ -48,8 +48,8 @@ from .rings import is_zero
 from .tolerances import DEFAULT_TOL, Tolerances
 from .units import Units, dimensionless
 
-__all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "max_rank",
-           "screw_algebra_bound", "LocalSystem", "approximation"]
+__all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "analysis_html", "type_description",
+           "max_rank", "screw_algebra_bound", "LocalSystem", "approximation"]
 
 _SCHEDULE_2D = (4, 5, 6, 8, 12, 16)
 _SCHEDULE_HIGH = (3, 5, 6)     # d >= 3: stop at 3 when the bifurcation equations vanish (regular)
@@ -118,6 +118,10 @@ class Analysis:
     label: str = "q0"
     tolerances: Tolerances = Tolerances()
     actuation: Any = None          # pinlocal.actuation.Actuation when inputs are known (SPEC 5.2)
+
+    def _repr_html_(self) -> str:
+        """Notebooks show an analysis as its summary table (:func:`analysis_html`)."""
+        return analysis_html(self)
 
 
 # --------------------------------------------------------------------------- ranks
@@ -387,6 +391,15 @@ def _conditioning_lines(a: Analysis, at: str) -> list[str]:
     return out
 
 
+def type_description(kind: str, at: str = "q0") -> str:
+    """What a germ type means, in one sentence (text and HTML summaries)."""
+    return {"isolated": f"{at} is an isolated point of V: the linkage cannot move (rigid)",
+            "regular": f"V is a smooth manifold at {at}",
+            "bifurcation": f"V is a union of two or more smooth pieces crossing at {at}",
+            "cusp": f"V is a curve with a cusp at {at}: motion possible, but not along any smooth path",
+            "singular": f"V is not a manifold at {at} (non-smooth germ)"}.get(kind, kind)
+
+
 def analysis_text(a: Analysis) -> str:
     """Readable summary: configuration, ranks, DOFs, cone, type, branches, conditioning, flags."""
     m = a.mechanism
@@ -410,12 +423,7 @@ def analysis_text(a: Analysis) -> str:
         cone_s = " ∪ ".join(parts)
     out.append(f"kinematic tangent cone C^K V = {cone_s}; K^i stable from i = {c.order}, dimension {c.dimension}")
     out.append("  dim K^i: " + ", ".join(f"K^{i} {'?' if dim is None else dim}" for i, dim in c.sequence))
-    desc = {"isolated": f"{at} is an isolated point of V: the linkage cannot move (rigid)",
-            "regular": f"V is a smooth manifold at {at}",
-            "bifurcation": f"V is a union of two or more smooth pieces crossing at {at}",
-            "cusp": f"V is a curve with a cusp at {at}: motion possible, but not along any smooth path",
-            "singular": f"V is not a manifold at {at} (non-smooth germ)"}
-    out.append(f"type: {a.type} — {desc[a.type]}")
+    out.append(f"type: {a.type} — {type_description(a.type, at)}")
     if a.components:
         out.append("components: " + ", ".join(f"dim {p['dimension']} {'smooth' if p['smooth'] else 'not smooth'}"
                                               for p in a.components))
@@ -454,6 +462,43 @@ def analysis_text(a: Analysis) -> str:
     if a.actuation is not None:
         out.append(a.actuation.text())
     return "\n".join(out)
+
+
+def analysis_html(a: Analysis) -> str:
+    """An HTML summary (notebooks: ``Analysis._repr_html_``): ranks, DOFs, type, flags, components, branches."""
+    import html
+
+    m, at, esc = a.mechanism, a.label, html.escape
+    cell = 'style="text-align:left;padding:1px 8px;vertical-align:top"'
+    flag = {True: "yes", False: "no", None: "undecided"}
+    s = a.singularity
+    rows = [("model", f"{m.name}: {m.n} joints, {m.gamma} loop(s)"),
+            ("arithmetic", "exact" if a.exact else f"floating, rank tolerance {a.tol:.1e}"),
+            ("closure residual", f"{a.closure_residual:.3g}"),
+            (f"rank J({at}) / d_max", f"{a.rank} / {a.max_rank} (screw-algebra bound {a.screw_algebra_bound})"),
+            ("differential DOF n − r", str(a.differential_dof)),
+            ("local DOF", f"{a.local_dof} (approximation order ν = {a.approximation_order})"),
+            ("tangent cone", f"dimension {a.cone.dimension}; K^i stable from i = {a.cone.order}"),
+            ("type", f"{a.type} — {type_description(a.type, at)}"),
+            ("components", ", ".join(f"dim {p['dimension']} {'smooth' if p['smooth'] else 'not smooth'}"
+                                     for p in a.components) or "—"),
+            ("constraint singularity", flag[s.get("constraint")]),
+            ("kinematic singularity", flag[s.get("kinematic")]),
+            ("c-space singularity", flag[s.get("cspace")]),
+            ("certified", "yes" if a.certified else "NO (see notes)")]
+    out = ['<table style="border-collapse:collapse">']
+    out += [f"<tr><th {cell}>{esc(k)}</th><td {cell}>{esc(v)}</td></tr>" for k, v in rows]
+    out.append("</table>")
+    if a.branches:
+        head = esc(", ".join(f"x{i + 1}" for i in range(m.n)))
+        out.append(f'<table style="border-collapse:collapse;margin-top:4px"><tr><th {cell}>half-branch</th>'
+                   f"<th {cell}>tangent ray ({head})</th><th {cell}>smooth</th></tr>")
+        for i, b in enumerate(a.branches):
+            smooth = "yes" if b.smooth else f"no (ramification {b.ramification})"
+            out.append(f"<tr><td {cell}>{i + 1}</td><td {cell}>{esc(_vec(b.tangent))}</td><td {cell}>{smooth}</td></tr>")
+        out.append("</table>")
+    out += [f"<div>note: {esc(t)}</div>" for t in a.notes]
+    return '<div class="pinlocal-analysis">' + "".join(out) + "</div>"
 
 
 # --------------------------------------------------------------------------- V^nu
