@@ -50,12 +50,12 @@ from .errors import ModelError, PinlocalError, UnsupportedError
 from .linalg import exact_rank, kernel_basis, pivots
 from .local import exact_jacobian, to_fmpq
 from .mechanism import Loop, Mechanism
-from .motions import LoopClosure, correct
+from .motions import LoopClosure, Motion, candidate_motions, correct
 from .units import characteristic_length
 
 __all__ = ["Actuation", "LockedAnalysis", "Output", "actuation_analysis", "analyze", "resolve_inputs",
            "resolve_outputs", "output_jacobian", "locked_linkage", "welded_linkage", "first_order",
-           "FirstOrder", "actuation_json", "actuation_text"]
+           "FirstOrder", "actuation_json", "actuation_text", "self_motions"]
 
 _SAMPLES = 6           # points of V near q0 for the generic values
 _RADIUS = 0.03         # their distance from q0 in joint space (rad, or characteristic lengths)
@@ -599,6 +599,36 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         return a
     extra = [f"actuation: {t}" for t in act.uncertain]
     return replace(a, actuation=act, notes=list(a.notes) + extra, certified=bool(a.certified and not extra))
+
+
+def self_motions(act: Actuation, steps: int = 30, step_size: float = 0.025) -> list[Motion]:
+    """The finite type-II motion: half-branches of the locked linkage, traced on its TRUE loops, as full configurations.
+
+    Empty unless ``act.type_II`` and the locked linkage really moves beyond its idle motions
+    (``act.locked.finite``).  Each :class:`~pinlocal.motions.Motion` has ``source = "locked"``, its
+    rows are configurations of the whole linkage with the inputs (and the slice joints, if the idle
+    motions were factored out) at their values in ``q0``; half-branches along idle motions are dropped.
+    """
+    if not (act.type_II and act.locked.finite):
+        return []
+    mech = act.mechanism
+    fixed = sorted({mech.joint_index(nm) for nm in act.inputs} | {mech.joint_index(nm) for nm in act.locked.slice})
+    lk = locked_linkage(mech, act.q, fixed)
+    keep = [j for j in range(mech.n) if j not in fixed]
+    q0 = mech.configuration(act.q)
+    ms = candidate_motions(lk, None, steps=steps, step_size=step_size, tol=act.tol)
+    idle = act.idle_motions
+    out = []
+    for mo in ms.motions:
+        t = np.zeros(mech.n)
+        t[keep] = mo.tangent
+        if idle.shape[1] and np.linalg.norm(t - idle @ np.linalg.lstsq(idle, t, rcond=None)[0]) < 1e-3:
+            continue                                  # an idle motion: listed, not animated
+        Q = np.tile(q0, (len(mo.q), 1))
+        Q[:, keep] += mo.q                            # the locked linkage is re-based at q0
+        res = np.array([mech.closure_residual(qq) for qq in Q])
+        out.append(Motion(f"type II {mo.label}", t / np.linalg.norm(t), mo.smooth, "locked", Q, res, mo.complete))
+    return out
 
 
 # ----------------------------------------------------------------------------- output

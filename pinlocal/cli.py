@@ -225,6 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("show", help="meshcat scene of the configuration and its candidate motions")
     _common(p, json_flag=False)
+    _actuation_flags(p)
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained static page instead of serving")
     p.add_argument("--png", metavar="OUT.png",
                    help="write a static picture (PNG or SVG, no browser needed): one panel per curve of motion")

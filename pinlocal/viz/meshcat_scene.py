@@ -411,9 +411,11 @@ def scene_html(mech: Mechanism, q: Sequence[float] | None = None, motions: Motio
     RuntimeError
         If the page refers to a network resource (it would not work offline).
     """
+    decorate = options.pop("decorate", None)
     with _visualizer(quiet=True) as vis:
         info = build_scene(vis, mech, q, motions, **options)
-        html = pr.static_page(vis, info.overlay)
+        extra = decorate(vis, info)[1] if decorate is not None else ""
+        html = pr.static_page(vis, info.overlay + extra)
     refs = network_references(html)
     if refs:
         raise RuntimeError(f"static page refers to network resources: {refs[:3]}")
@@ -453,6 +455,7 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
             raise ModelError(f"--png {png}: {exc.strerror}") from None
     motions = candidate_motions(mech, q, order=getattr(args, "order", None), tol=getattr(args, "tol", None),
                                 steps=steps, step_size=step)
+    motions, decorate = _with_actuation(mech, q, motions, args, steps, step)
     for mo in motions.motions:
         worst = float(np.max(mo.residuals))
         print(f"{mo.label}: {len(mo.q) - 1} steps, closure residual <= {worst:.1e}"
@@ -462,13 +465,14 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
         print(png)
     if out is not None:
         with out:
-            out.write(scene_html(mech, q, motions))
+            out.write(scene_html(mech, q, motions, decorate=decorate))
         print(args.html)
     if png or out is not None:
         return 0
     with _visualizer() as vis:
         info = build_scene(vis, mech, q, motions)
-        for text, _ in info.legend:
+        rows = decorate(vis, info)[0] if decorate is not None else []
+        for text, _ in info.legend + rows:
             print(text, file=sys.stderr)
         # meshcat's server runs in its own session: on SIGTERM as on Ctrl-C, leave through
         # the context manager so that the server is stopped too (installed before the URL is
@@ -484,6 +488,27 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
         finally:
             signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _with_actuation(mech: Mechanism, q, motions: MotionSet, args, steps: int, step: float):
+    """With inputs known (``--inputs``, name_mot, TOML actuated): the finite type-II motion added to
+    the curves, and the actuation layer (:func:`pinlocal.viz.actuation_scene.draw_actuation`) to draw."""
+    from dataclasses import replace
+    from ..actuation import actuation_analysis, self_motions
+    from ..analysis import analyze
+    from .actuation_scene import draw_actuation
+    split = (lambda t: None if t is None else [x.strip() for x in t.split(",") if x.strip()])
+    inputs, outputs = split(getattr(args, "inputs", None)), split(getattr(args, "outputs", None))
+    if inputs is None and not mech.actuated:
+        return motions, None
+    a = analyze(mech, q=q, order=getattr(args, "order", None), tol=getattr(args, "tol", None), with_strata=False)
+    act = actuation_analysis(a, inputs, outputs)
+    if act is None:
+        return motions, None
+    extra = self_motions(act, steps=steps, step_size=step)
+    if extra:        # the self-motion first: it is the curve shown when the page opens
+        motions = replace(motions, motions=extra + list(motions.motions))
+    return motions, (lambda vis, info: draw_actuation(vis, mech, q, act, info.view))
 
 
 def _interrupt(signum, frame):  # pragma: no cover - runs in the serving process
