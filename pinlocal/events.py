@@ -7,7 +7,8 @@ characteristic length, SPEC 3: rows ``v / L``, prismatic columns ``* L``):
   generic value on the path is a constraint / kinematic singularity (bifurcations among them);
 * ``"passive"`` -- ``J`` restricted to the non-input joints (inputs locked): a rank drop is an
   increase of the passive mobility, a type II (parallel) singularity;
-* ``"output"`` -- ``[J; O(q)]`` with ``O`` the twists of the output bodies: ``ker [J; O]`` are the
+* ``"output"`` -- ``[J; O(q)]`` with ``O`` the twists of the output bodies
+  (:func:`pinlocal.actuation.output_jacobian`): ``ker [J; O]`` are the
   motions with the outputs fixed, so a rank drop is a type I (serial) singularity;
 * ``"drive"`` -- ``J`` restricted to the non-driven joints: a rank drop is a turning point (fold)
   of the driven variables, where the path cannot be continued with the drive advancing.
@@ -29,13 +30,12 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import ModelError, UnsupportedError
+from .actuation import output_jacobian, resolve_outputs
 from .linalg import rank_and_singular_values
 from .mechanism import Mechanism
-from .screws import Ad, exp_screw
 
 __all__ = ["characteristic_length", "Monitors", "numerical_rank", "frames", "tau", "locate_rank_drop",
-           "locate_fold", "newton_extended", "output_paths"]
+           "locate_fold", "newton_extended"]
 
 T_TOL = 1e-9                 # required accuracy of located events in the path parameter
 
@@ -63,58 +63,6 @@ def characteristic_length(mechanism: Mechanism) -> float:
     P = np.array(pts)
     L = float(np.sqrt(np.mean(np.sum((P - P.mean(axis=0)) ** 2, axis=1))))
     return L if L > 0 else 1.0
-
-
-# --------------------------------------------------------------------------- outputs
-
-def output_paths(mechanism: Mechanism, outputs: Sequence[str]) -> list[list[tuple[int, int]]]:
-    """For each output body the tree path from the ground: ``[(joint, sign), ...]`` (TOML ``bodies``).
-
-    Raises :class:`ModelError` for an unknown body and :class:`UnsupportedError` when the joints
-    do not name their bodies.
-    """
-    where = mechanism.source or mechanism.name
-    if not outputs:
-        return []
-    if any(j.bodies is None for j in mechanism.joints):
-        raise UnsupportedError(f"{where}: --outputs needs the bodies of every joint (TOML 'bodies')")
-    bodies = []
-    for j in mechanism.joints:
-        for b in j.bodies:
-            if b not in bodies:
-                bodies.append(b)
-    ground = "ground" if "ground" in bodies else bodies[0]
-    paths: dict[str, list[tuple[int, int]]] = {ground: []}
-    frontier = [ground]
-    while frontier:
-        nxt = []
-        for b in frontier:
-            for k, j in enumerate(mechanism.joints):
-                A, B = j.bodies
-                for frm, to, s in ((A, B, 1), (B, A, -1)):
-                    if frm == b and to not in paths:
-                        paths[to] = paths[b] + [(k, s)]
-                        nxt.append(to)
-        frontier = nxt
-    out = []
-    for o in outputs:
-        if o not in paths:
-            raise ModelError(f"{where}: --outputs: '{o}' is not a body of the model "
-                             f"(bodies: {', '.join(bodies)})")
-        out.append(paths[o])
-    return out
-
-
-def _output_rows(Y: np.ndarray, q: np.ndarray, paths: list[list[tuple[int, int]]]) -> np.ndarray:
-    """Twists of the output bodies as linear maps of ``dq``: ``6 * len(paths) x n`` (world frame)."""
-    n = Y.shape[0]
-    O = np.zeros((6 * len(paths), n))
-    for b, path in enumerate(paths):
-        g = np.eye(4)
-        for j, s in path:
-            O[6 * b:6 * b + 6, j] += s * (Ad(g) @ Y[j])
-            g = g @ exp_screw(s * Y[j], q[j])
-    return O
 
 
 # --------------------------------------------------------------------------- monitors
@@ -145,7 +93,7 @@ class Monitors:
         object.__setattr__(self, "length", L)
         object.__setattr__(self, "_Y", Y)
         object.__setattr__(self, "_col", col)
-        object.__setattr__(self, "_paths", output_paths(m, self.outputs))
+        object.__setattr__(self, "_outputs", resolve_outputs(m, self.outputs) if self.outputs else ())
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -175,9 +123,10 @@ class Monitors:
         free_dr = [j for j in range(n) if j not in self.drive]
         out = {"J": J, "passive": J[:, free_in], "drive": J[:, free_dr]}
         if self.outputs:
-            O = _output_rows(self._Y, q, self._paths)
-            O = np.vstack([O[6 * b:6 * b + 3] for b in range(len(self._paths))]
-                          + [O[6 * b + 3:6 * b + 6] / self.length for b in range(len(self._paths))])
+            # output twists (omega first, world frame; actuation.output_jacobian), v rows / L
+            O = output_jacobian(self.mechanism, self._outputs, q).copy()
+            for b in range(O.shape[0] // 6):
+                O[6 * b + 3:6 * b + 6] /= self.length
             out["output"] = np.vstack([J, O * self._col[None, :]])
         return out
 

@@ -29,7 +29,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .analysis import analysis_json, analyze
+from .actuation import analyze
+from .analysis import analysis_json
 from .errors import ModelError, UnsupportedError
 from .events import Located, Monitors, frames, locate_fold, locate_rank_drop, numerical_rank, tau
 from .mechanism import Mechanism
@@ -131,7 +132,11 @@ class ScanResult:
 # --------------------------------------------------------------------------- classification
 
 def event_kinds(located: Located, ranks: dict, generic: dict, analysis: Any) -> tuple[str, ...]:
-    """Kinds of an event from the monitor ranks at the point and the local analysis (module docstring)."""
+    """Kinds of an event from the local analysis at the point (seed flags, actuation) and the monitors.
+
+    ``type_I`` / ``type_II`` come from the analysis' actuation object when it was computed (inputs
+    known), else from the monitor ranks at the point (``ranks``) against their generic values.
+    """
     kinds = []
     if analysis is not None:
         if analysis.singularity.get("constraint"):
@@ -142,19 +147,25 @@ def event_kinds(located: Located, ranks: dict, generic: dict, analysis: Any) -> 
         kinds.append("constraint")
     if located.monitor == "drive":
         kinds.append("turning")
-    if "output" in ranks and ranks["output"][0] < generic["output"]:
+    act = getattr(analysis, "actuation", None)
+    type_I = act.type_I if act is not None else None
+    if type_I is None and "output" in ranks:
+        type_I = ranks["output"][0] < generic["output"]
+    type_II = act.type_II if act is not None else ranks["passive"][0] < generic["passive"]
+    if type_I:
         kinds.append("type_I")
-    if ranks["passive"][0] < generic["passive"]:
+    if type_II:
         kinds.append("type_II")
     order = ("constraint", "cspace", "type_I", "type_II", "turning", "limit")
     return tuple(k for k in order if k in kinds)
 
 
-def _analyse(mech: Mechanism, q: np.ndarray, tol: float, sigma: float) -> tuple[Any, dict | None]:
-    """Full analysis at an event; the tolerance is raised above the location accuracy (reported)."""
+def _analyse(mech: Mechanism, q: np.ndarray, tol: float, sigma: float, inputs: Sequence[str],
+             outputs: Sequence[str]) -> tuple[Any, dict | None]:
+    """Full analysis (with actuation) at an event; the tolerance is raised above the location accuracy (reported)."""
     used = max(tol, 10.0 * sigma)
     try:
-        a = analyze(mech, q=q, tol=used)
+        a = analyze(mech, q=q, tol=used, inputs=list(inputs) or None, outputs=list(outputs) or None)
     except UnsupportedError as exc:
         return None, {"configuration": [float(v) for v in q], "certified": False,
                       "notes": [f"local analysis not determined here: {exc}"]}
@@ -319,7 +330,10 @@ def _check_step(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarr
 def _make_event(tracker, monitors: Monitors, st: _State, loc: Located, analyse: bool, tol: float
                 ) -> tuple[ScanEvent, Any]:
     ranks = monitors.ranks(tracker.system, loc.q)
-    a, doc = _analyse(tracker.mechanism, loc.q, tol, loc.sigma) if analyse else (None, None)
+    names = tracker.mechanism.joint_names
+    inputs = [names[j] for j in monitors.inputs]
+    a, doc = (_analyse(tracker.mechanism, loc.q, tol, loc.sigma, inputs, monitors.outputs) if analyse
+              else (None, None))
     kinds = event_kinds(loc, ranks, st.generic, a)
     ev = ScanEvent(t=float(loc.t), drive=tracker.drive.at(loc.t), configuration=loc.q.copy(), kinds=kinds,
                    monitor=loc.monitor, sigma=float(loc.sigma), analysis=doc)
