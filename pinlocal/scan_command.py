@@ -44,7 +44,7 @@ def _branches(text: str | None) -> list[int]:
 
 def scan_command(mech, args: argparse.Namespace, q) -> int:
     """Run ``scan`` from parsed arguments; print JSON or text; write ``--plot`` / ``--html``."""
-    from .scanning import parse_sweep, read_path_csv, scan
+    from .scan_api import parse_sweep, read_path_csv, scan
     from .scan_report import scan_json, scan_text
     if bool(args.sweep) == bool(args.path):
         raise ModelError(f"{args.model}: scan needs --sweep NAME=A:B:N (once or twice) or --path FILE.csv")

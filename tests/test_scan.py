@@ -9,7 +9,7 @@ import pytest
 
 import pinlocal
 from pinlocal.cli import main
-from pinlocal.scanning import scan
+from pinlocal.scan_api import scan
 from pinlocal.scan_path import Drive, naive_newton_path
 from pinlocal.scan_report import scan_json
 
