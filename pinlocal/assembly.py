@@ -1,18 +1,23 @@
 """Assembly: a closed configuration near a given one (SPEC 4.3, ``--assemble``).
 
 Robots exported from CAD are not closed at ``q = 0``.  :func:`assemble`
-solves ``f_l(q) = I`` for all loops by damped least squares
-(Levenberg-Marquardt) on the loop residuals, started at the given
-configuration, so that the result is a closed configuration near it:
+solves ``f_l(q) = I`` for all loops by nonlinear least squares
+(``scipy.optimize.least_squares``) on the loop residuals of the package's one
+loop evaluator (:class:`pinlocal.motions.LoopClosure`: the top 3x4 blocks of
+``f_l(q) - I`` with their exact Jacobian, the columns of ``hat(s_j S_j(q)) f_l``,
+seed eq. Si), followed by minimum-norm Gauss-Newton polishing steps:
 
-* residual ``r(q)``: the top 3x4 blocks of ``f_l(q) - I`` stacked over the
-  loops (12 per loop; rotation entries and translations);
-* its exact derivative: ``d f_l = hat(s_j S_j(q)) f_l dq_j`` with the signed
-  instantaneous screws of :meth:`Mechanism.loop_screws` (seed eq. Si), i.e.
-  the columns of the constraint Jacobian ``J`` (seed eq. J) act on ``f_l``;
-* step ``(A^T A + lambda D) dq = -A^T r`` with ``D = diag(A^T A)`` floored,
-  lambda adapted (divided by 3 on success, multiplied by 4 on failure),
-  followed by minimum-norm Gauss-Newton polishing steps.
+* first from the given configuration (so that the result is a closed
+  configuration near it), then, if that stalls in a local minimum of the
+  residual, from random restarts around it (growing spread, joint limits
+  respected), until one closes or the time limit is reached;
+* joints named in ``hold`` (e.g. the inputs, ``--hold inputs``) keep their
+  start values: forward kinematics of a parallel robot;
+* joint limits (URDF/MJCF) are bounds of the solver when the model has them
+  and the start lies inside them (:mod:`pinlocal.limits`);
+* when nothing closes, the refusal names the worst loop, and tells whether
+  that loop cannot close even on its own (every other joint free is not
+  needed: its own joints cannot bring its two frames together).
 
 Spherical joints made of three revolute joints (``robot.spherical_groups``)
 are a chart of SO(3) with an artificial (gimbal) singularity where their
@@ -27,36 +32,81 @@ drop is then reported.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+import time
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
 import sympy as sp
 
 from .errors import ModelError, NotClosedError
+from .limits import bounds_for
 from .mechanism import Mechanism
-from .screws import Ad, exp_screw, hat, inverse_transform
+from .motions import LoopClosure
+from .progress import progress
+from .screws import Ad, exp_screw, inverse_transform
 
-__all__ = ["assemble", "at_configuration", "loop_residual", "gimbal_margins", "rebase_triple"]
+__all__ = ["assemble", "at_configuration", "loop_residual", "gimbal_margins", "rebase_triple",
+           "hold_indices", "AssemblyReport"]
 
 
 def loop_residual(mech: Mechanism, q: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Residual ``r(q)`` (shape ``(12 gamma,)``) and its Jacobian (shape ``(12 gamma, n)``).
+    """Residual ``r(q)`` (shape ``(12 gamma,)``) and its exact Jacobian (shape ``(12 gamma, n)``).
 
-    ``r`` stacks the top 3x4 blocks of ``f_l(q) - I`` (row major); column
-    ``j`` of the Jacobian is the top 3x4 block of ``hat(s_j S_j(q)) f_l(q)``
-    summed over the loop positions of joint ``j`` (exact derivative).
+    ``r`` stacks the top 3x4 blocks of ``f_l(q) - I`` (row major); it is
+    :meth:`pinlocal.motions.LoopClosure.evaluate` at ``q``.
     """
-    q = mech.configuration(q)
-    r = np.zeros(12 * mech.gamma)
-    A = np.zeros((12 * mech.gamma, mech.n))
-    for l, loop in enumerate(mech.loops):
-        f = mech.loop_transform(l, q)
-        r[12 * l:12 * l + 12] = (f - np.eye(4))[:3, :].ravel()
-        S = mech.loop_screws(l, q)
-        for k, j in enumerate(loop.joints):
-            A[12 * l:12 * l + 12, j] += (hat(S[k]) @ f)[:3, :].ravel()
-    return r, A
+    m = mech.substituted() if mech.parameters else mech
+    return LoopClosure(m, np.zeros(m.n)).evaluate(m.configuration(q))
+
+
+@dataclass(frozen=True)
+class AssemblyReport:
+    """How a closed configuration was found (kept on nothing; returned by ``assemble(..., report=True)``).
+
+    Attributes
+    ----------
+    configuration : tuple of float
+        The closed configuration, model joint order (before any re-basing).
+    residual : float
+        Largest entry of ``f_l - I`` there.
+    starts : int
+        Starts tried (1 = the given configuration sufficed).
+    seconds : float
+    held : tuple of str
+        Joints kept at their start values.
+    """
+
+    configuration: tuple[float, ...]
+    residual: float
+    starts: int
+    seconds: float
+    held: tuple[str, ...]
+
+
+def hold_indices(mech: Mechanism, hold: Sequence[str] | str | None) -> list[int]:
+    """Joint indices named by ``hold``: names, or ``"inputs"`` for the actuated joints (``mech.actuated``)."""
+    where = mech.source or mech.name
+    if hold is None:
+        return []
+    names = [h.strip() for h in (hold.split(",") if isinstance(hold, str) else hold) if h.strip()]
+    out: list[int] = []
+    for name in names:
+        if name == "inputs":
+            if not mech.actuated:
+                raise ModelError(f"{where}: --hold inputs: the model names no inputs (name_mot / actuated)")
+            group = [a for a in mech.actuated]
+        else:
+            group = [name]
+        for g in group:
+            try:
+                out.append(mech.joint_index(g))
+            except KeyError:
+                mimic = next((mi for mi in mech.mimics if mi.name == g), None)
+                if mimic is None:
+                    raise ModelError(f"{where}: --hold: '{g}' is not a joint of the model") from None
+                out.append(mimic.leader)
+    return sorted(set(out))
 
 
 def _scale(mech: Mechanism) -> float:
@@ -64,10 +114,114 @@ def _scale(mech: Mechanism) -> float:
     return max(1.0, float(np.max(np.abs(Y))) if mech.n else 1.0)
 
 
+def _polish(system: LoopClosure, x: np.ndarray, free: np.ndarray, goal: float) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-norm Gauss-Newton steps on the free joints (quadratic convergence onto V)."""
+    r, A = system.evaluate(x)
+    for _ in range(8):
+        if float(np.max(np.abs(r))) <= 1e-3 * goal:
+            break
+        step = np.zeros_like(x)
+        step[free] = -np.linalg.lstsq(A[:, free], r, rcond=1e-12)[0]
+        rn, An = system.evaluate(x + step)
+        if float(rn @ rn) >= float(r @ r):
+            break
+        x, r, A = x + step, rn, An
+    return x, r
+
+
+def _nearest(system: LoopClosure, x: np.ndarray, start: np.ndarray, free: np.ndarray, lo: np.ndarray,
+             hi: np.ndarray, goal: float) -> np.ndarray:
+    """Slide a closed ``x`` along V to a point nearest ``start`` (local foot of the perpendicular).
+
+    Each step is a minimum-norm Newton step back onto V plus the part of
+    ``start - x`` tangent to V (the orthogonal complement of the row space
+    of ``dF``); a step is kept only if it stays closed, inside the bounds and
+    gets nearer.  This is what makes the result "near the given configuration"
+    whichever solver found the first closed point.
+    """
+    best = x
+    for _ in range(30):
+        r, A = system.evaluate(best)
+        Af = A[:, free]
+        d = (start - best)[free]
+        tangent = d - np.linalg.lstsq(Af, Af @ d, rcond=1e-10)[0]
+        if float(np.linalg.norm(tangent)) < 1e-12:
+            break
+        cand = best.copy()
+        cand[free] += tangent - np.linalg.lstsq(Af, r, rcond=1e-12)[0]
+        cand, rc = _polish(system, cand, free, goal)
+        ok = (float(np.max(np.abs(rc))) <= goal and np.all(cand[free] >= lo) and np.all(cand[free] <= hi)
+              and np.linalg.norm(cand - start) < np.linalg.norm(best - start) - 1e-15)
+        if not ok:
+            break
+        best = cand
+    return best
+
+
+def _solve(system: LoopClosure, x0: np.ndarray, free: np.ndarray, bounds, goal: float,
+           deadline: float) -> tuple[np.ndarray, np.ndarray]:
+    """One least-squares run from ``x0`` (free joints only), then polishing."""
+    from scipy.optimize import least_squares
+    base = x0.copy()
+
+    def fun(y):
+        base[free] = y
+        return system.residual(base)
+
+    def jac(y):
+        base[free] = y
+        return system.jacobian(base)[:, free]
+
+    y0 = x0[free]
+    lo, hi = bounds
+    boxed = np.isfinite(lo).any() or np.isfinite(hi).any()
+    method = "trf" if boxed or 12 * system.mechanism.gamma < int(free.sum()) else "lm"
+    budget = max(20, min(400, int(50 * max(0.0, deadline - time.monotonic()))))
+    kw = dict(jac=jac, method=method, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=budget)
+    if boxed:
+        kw["bounds"] = (lo, hi)
+    sol = least_squares(fun, y0, **kw)
+    x = x0.copy()
+    x[free] = sol.x
+    return _polish(system, x, free, goal)
+
+
+def _worst_loop(r: np.ndarray, gamma: int) -> int:
+    return int(np.argmax([np.max(np.abs(r[12 * l:12 * l + 12])) for l in range(gamma)]))
+
+
+def _alone(system: LoopClosure, l: int, x: np.ndarray, rng: np.random.Generator, starts: int = 16) -> float:
+    """Smallest residual of loop ``l`` alone over ``starts`` runs moving only its own joints."""
+    from scipy.optimize import least_squares
+    m = system.mechanism
+    one = LoopClosure(replace(m, loops=(m.loops[l],), mimics=m.mimics), np.zeros(m.n))
+    joints = sorted(set(m.loops[l].joints))
+    best = np.inf
+    base = x.copy()
+
+    def fun(y):
+        base[joints] = y
+        return one.residual(base)
+
+    def jac(y):
+        base[joints] = y
+        return one.jacobian(base)[:, joints]
+
+    for k in range(starts):
+        start = x.copy()
+        if k:
+            start[joints] = rng.uniform(-np.pi, np.pi, len(joints))
+        sol = least_squares(fun, start[joints], jac=jac, method="trf", xtol=1e-15, ftol=1e-15, gtol=1e-15,
+                            max_nfev=200)
+        best = min(best, float(np.max(np.abs(sol.fun))))
+    return best
+
+
 def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 1e-12, max_iter: int = 500,
              rebase_spherical: bool = True, gimbal_threshold: float = 0.3,
-             hold: Sequence[str] = ()) -> Mechanism:
-    """A closed configuration near ``q`` by damped least squares; returns the mechanism with ``q0`` set.
+             hold: Sequence[str] | str | None = (), time_limit: float | None = 30.0, seed: int = 0,
+             report: bool = False, progress_stream=None):
+    """A closed configuration near ``q`` by least squares with restarts; returns the mechanism with ``q0`` set.
 
     Parameters
     ----------
@@ -78,94 +232,104 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
         Required closure: every entry of ``f_l - I`` below ``tol * scale``
         (scale: the largest reference screw entry, at least 1).
     max_iter : int
-        Levenberg-Marquardt iterations before giving up.
+        Most starts (the given one and random restarts around it).
     rebase_spherical : bool
         Re-base spherical revolute triples that are near their gimbal
         singularity at the result (see the module docstring).
     gimbal_threshold : float
         Smallest singular value of a triple's three unit axes below which it is re-based.
-    hold : sequence of str
-        Joints kept at their start values (e.g. the actuated joints
-        ``mech.actuated``: forward kinematics of a parallel robot).
+    hold : sequence of str or str
+        Joints kept at their start values: names, or ``"inputs"`` for the
+        actuated joints (``mech.actuated``); a mimic joint holds its leader.
+    time_limit : float or None
+        Seconds before giving up (``None``: no limit).
+    seed : int
+        Seed of the restarts (results are reproducible).
+    report : bool
+        Also return an :class:`AssemblyReport`.
 
     Returns
     -------
-    Mechanism
+    Mechanism or (Mechanism, AssemblyReport)
         ``dataclasses.replace(mech, q0=q*)`` (screws, loops and ``robot``
         also replaced when a triple was re-based).
 
     Raises
     ------
     NotClosedError
-        No closed configuration was found (names the worst loop and its residual).
+        No closed configuration was found (names the worst loop, its
+        residual, the starts tried, and whether that loop cannot close on its own).
     """
+    t0 = time.monotonic()
+    deadline = np.inf if time_limit is None else t0 + float(time_limit)
     where = mech.source or mech.name
     if mech.parameters:
         mech = mech.substituted()
     if mech.gamma == 0:
         raise ModelError(f"{where}: the model has no loops; nothing to assemble")
-    x = mech.configuration(q).copy()
-    scale = _scale(mech)
-    goal = tol * scale
+    x0 = mech.configuration(q).copy()
+    held = hold_indices(mech, hold)
     free = np.ones(mech.n, dtype=bool)
-    for name in hold:
-        try:
-            free[mech.joint_index(name)] = False
-        except KeyError:
-            raise ModelError(f"{where}: hold: '{name}' is not a joint of the model") from None
-    r, A = loop_residual(mech, x)
-    A[:, ~free] = 0.0
-    cost = float(r @ r)
-    lam = 1e-3
-    it = 0
-    while it < max_iter and float(np.max(np.abs(r))) > goal:
-        it += 1
-        H = A.T @ A
-        g = A.T @ r
-        d = np.maximum(np.diag(H), 1e-9 * max(1.0, float(np.max(np.diag(H)))))
-        try:
-            step = -np.linalg.solve(H + lam * np.diag(d), g)
-        except np.linalg.LinAlgError:
-            lam *= 4
-            continue
-        xn = x + step
-        rn, An = loop_residual(mech, xn)
-        An[:, ~free] = 0.0
-        cn = float(rn @ rn)
-        if cn < cost:
-            x, r, A, cost = xn, rn, An, cn
-            lam = max(lam / 3, 1e-12)
-        else:
-            lam *= 4
-            if lam > 1e12:
+    free[held] = False
+    goal = tol * _scale(mech)
+    system = LoopClosure(mech, np.zeros(mech.n))
+    lo_all, hi_all = bounds_for(mech, x0)
+    lo, hi = lo_all[free], hi_all[free]
+    rng = np.random.default_rng(seed)
+    best_x, best_r, starts = x0, system.residual(x0), 0
+    rev = np.linalg.norm(mech.screw_array()[:, :3], axis=1) > 0
+    alone = None
+    closed = float(np.max(np.abs(best_r))) <= goal     # already closed: nothing to solve
+    for k in progress(range(0 if closed else max(1, int(max_iter))), desc="assembling", stream=progress_stream):
+        if k and time.monotonic() > deadline:
+            break
+        start = x0.copy()
+        if k:
+            # restarts around the given configuration, spread growing to the whole circle
+            spread = min(np.pi, 0.15 * 2 ** ((k - 1) // 2))
+            d = rng.normal(0.0, spread, mech.n) * np.where(rev, 1.0, 0.1 * _scale(mech))
+            start[free] += d[free]
+            start[free] = np.clip(start[free], lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo)) \
+                if np.isfinite(lo).any() or np.isfinite(hi).any() else start[free]
+        x, r = _solve(system, start, free, (lo, hi), goal, deadline)
+        starts = k + 1
+        if float(np.max(np.abs(r))) < float(np.max(np.abs(best_r))):
+            best_x, best_r = x, r
+        if float(np.max(np.abs(best_r))) <= goal:
+            break
+        if k == 0:
+            # a loop that does not close even with only its own joints moving makes restarts futile
+            worst = _worst_loop(best_r, mech.gamma)
+            alone = _alone(system, worst, best_x, rng)
+            if alone > 1e3 * goal:
                 break
-    # minimum-norm Gauss-Newton polishing (quadratic convergence on the manifold)
-    for _ in range(5):
-        if float(np.max(np.abs(r))) <= 1e-3 * goal:
-            break
-        step = -np.linalg.lstsq(A, r, rcond=1e-12)[0]
-        xn = x + step
-        rn, An = loop_residual(mech, xn)
-        An[:, ~free] = 0.0
-        if float(rn @ rn) >= cost:
-            break
-        x, r, A, cost = xn, rn, An, float(rn @ rn)
-    res = float(np.max(np.abs(r)))
+    res = float(np.max(np.abs(best_r)))
+    elapsed = time.monotonic() - t0
     if res > goal:
-        worst = int(np.argmax([np.max(np.abs(r[12 * l:12 * l + 12])) for l in range(mech.gamma)]))
+        worst = _worst_loop(best_r, mech.gamma)
+        name = mech.loops[worst].name
+        if alone is None or worst != _worst_loop(best_r, mech.gamma):
+            alone = _alone(system, worst, best_x, rng)
+        why = (f"; this loop does not close even on its own (best residual {alone:.3g} over 16 starts "
+               f"moving only its {len(set(mech.loops[worst].joints))} joints): the model seems to have "
+               "no closed configuration" if alone > 1e3 * goal else "")
+        limit = (f" within the time limit of {time_limit:g} s" if time_limit is not None and
+                 time.monotonic() > deadline else "")
         raise NotClosedError(
-            f"{where}: cannot assemble near the given configuration: loop '{mech.loops[worst].name}' "
-            f"keeps a residual of {res:.3g} after {it} iterations (no closed configuration found nearby)")
+            f"{where}: cannot assemble{limit}: loop '{name}' keeps a residual of {res:.3g} "
+            f"after {starts} start(s) near the given configuration" + why)
+    x = _nearest(system, best_x, x0, free, lo, hi, goal)
     # wrap angles of revolute/helical joints to (-pi, pi] (the loops are 2 pi periodic in them)
     Y = mech.screw_array()
-    rot = np.linalg.norm(Y[:, :3], axis=1) > 0
     hel = np.abs(np.einsum("ij,ij->i", Y[:, :3], Y[:, 3:])) > 1e-12
-    wrap = rot & ~hel & free
+    # (joints with limits keep their value: the limits fix the chart)
+    wrap = rev & ~hel & free & np.isinf(lo_all) & np.isinf(hi_all)
     x[wrap] = (x[wrap] + np.pi) % (2 * np.pi) - np.pi
     out = replace(mech, q0=tuple(float(v) for v in x))
+    rep = AssemblyReport(out.q0, res, starts, elapsed, tuple(mech.joints[i].name for i in held))
     if rebase_spherical:
         out = _rebase_locked_triples(out, gimbal_threshold)
-    return out
+    return (out, rep) if report else out
 
 
 def at_configuration(mech: Mechanism, q: Sequence[float], *, tol: float = 1e-9,

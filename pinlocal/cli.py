@@ -70,9 +70,15 @@ def load_model(args: argparse.Namespace):
     q = _parse_q(getattr(args, "at", None))
     if q is not None and len(q) != mech.n:
         raise ModelError(f"--at: {len(q)} values given, the model has {mech.n} joints ({', '.join(mech.joint_names)})")
+    if getattr(args, "hold", None) and not getattr(args, "assemble", False):
+        raise ModelError(f"{args.model}: --hold applies to --assemble")
     if getattr(args, "assemble", False):
         from .assembly import assemble
-        mech = assemble(mech, q)
+        limit = getattr(args, "time_limit", 30.0)
+        if limit is not None and not limit > 0:
+            raise ModelError(f"{args.model}: --time-limit {limit}: must be a positive number of seconds")
+        mech, report = assemble(mech, q, hold=getattr(args, "hold", None) or (), time_limit=limit, report=True)
+        args.assembly_report = report
         q = None
     elif q is not None and getattr(mech, "robot", None) is not None and getattr(args, "command", "") != "check":
         # robots: --at Q becomes the configuration of interest, spherical triples
@@ -88,6 +94,12 @@ def _emit(args: argparse.Namespace, doc: dict, text: Callable[[], str]) -> None:
         json.dump(doc, sys.stdout, indent=None, separators=(",", ":"))
         sys.stdout.write("\n")
     else:
+        rep = getattr(args, "assembly_report", None)
+        if rep is not None:
+            held = f", holding {', '.join(rep.held)}" if rep.held else ""
+            sys.stdout.write(f"assembled: closed configuration found in {rep.seconds:.2f} s ({rep.starts} start(s){held}, "
+                             f"residual {rep.residual:.2g}): q = ("
+                             + ", ".join(f"{v:.6g}" for v in rep.configuration) + ")\n")
         sys.stdout.write(text() + "\n")
 
 
@@ -176,6 +188,10 @@ def _common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="parameter value (repeatable)")
     p.add_argument("--tol", type=float, default=None,
                    help="relative tolerance of rank/zero decisions in floating mode")
+    p.add_argument("--hold", metavar="inputs|A,B",
+                   help="with --assemble: keep these joints (or the model's inputs) at their start values")
+    p.add_argument("--time-limit", type=float, default=30.0, metavar="S",
+                   help="with --assemble: give up after S seconds (default 30)")
     if json_flag:
         p.add_argument("--json", action="store_true", help="print one JSON document")
 

@@ -162,8 +162,7 @@ def loop_constants(mechanism: Mechanism, l: int, ring: Any, q: Sequence[float] |
     """
     loop = mechanism.loops[l]
     if q is None and mechanism.q0 is None:
-        return [[ring.constant(s * e, loop.joints) for e in mechanism.joints[j].screw]
-                for j, s in zip(loop.joints, loop.signs)]
+        return [[ring.constant(e, loop.joints) for e in z] for z in mechanism.loop_reference_screws(l)]
     S = mechanism.loop_screws(l, q)
     return [[ring.constant(float(e), loop.joints) for e in row] for row in S]
 

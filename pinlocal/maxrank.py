@@ -137,7 +137,8 @@ def max_rank_float(mech: Mechanism, tol: float, samples: int = 4, seed: int = 0)
 
 
 def _screws_exact(m: Mechanism) -> bool:
-    return all(is_exact(e) for j in m.joints for e in j.screw)
+    return (all(is_exact(e) for j in (*m.joints, *m.mimics) for e in j.screw)
+            and all(is_exact(sp.sympify(mi.multiplier)) for mi in m.mimics))
 
 
 def max_rank(mechanism: Mechanism, samples: int = 4, tol: float | None = None, seed: int = 0) -> int:
@@ -167,7 +168,7 @@ def screw_algebra_bound(mechanism: Mechanism, q: Sequence[float] | None = None, 
     total = 0
     for l, loop in enumerate(m.loops):
         if exact:
-            gens = [[to_fmpq(sp.sympify(e)) for e in m.joints[j].screw] for j in loop.joints]
+            gens = [[to_fmpq(sp.sympify(e)) for e in z] for z in m.loop_reference_screws(l)]
         else:
             gens = [list(map(float, s)) for s in m.loop_screws(l, q)]
         def rank_of(vs):

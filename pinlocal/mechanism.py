@@ -25,7 +25,7 @@ from .errors import ModelError, NotClosedError
 from .expr import is_exact
 from .screws import Ad, exp_screw
 
-__all__ = ["Joint", "Loop", "Mechanism", "fundamental_cycles", "JOINT_TYPES"]
+__all__ = ["Joint", "Mimic", "Loop", "Mechanism", "fundamental_cycles", "JOINT_TYPES"]
 
 JOINT_TYPES = ("revolute", "prismatic", "helical")
 
@@ -52,6 +52,45 @@ class Joint:
 
 
 @dataclass(frozen=True)
+class Mimic:
+    """A coupled (mimic) joint: its value is ``multiplier * x_leader + offset``.
+
+    It is not a variable of the mechanism.  In a loop its factor is
+    ``exp(s a x_j hat(Y_m))`` (``a`` the multiplier, ``j`` the leader, ``Y_m``
+    its reference screw): by the chain rule its screw contributes ``a Y_m`` to
+    the leader's variable, so the engine sees it as a loop position with
+    variable ``x_j`` and signed screw ``s a Y_m``
+    (:meth:`Mechanism.loop_reference_screws`).  The offset is absorbed in the
+    reference configuration (``Y_m`` and everything it carries are taken with
+    the mimic joint at ``a * 0 + offset``); it is kept for reports.
+
+    Attributes
+    ----------
+    name, type : str
+        As for :class:`Joint`.
+    screw : tuple of 6 sympy numbers
+        Reference screw ``Y_m`` (omega first, world frame, at ``q = 0``).
+    leader : int
+        Index of the joint (variable) it follows.
+    multiplier : sympy number
+        ``a``; exact when the file gives a short decimal.
+    offset : float
+    bodies : (str, str) or None
+    limits : (float, float) or None
+        Its own position limits (see :mod:`pinlocal.limits`).
+    """
+
+    name: str
+    type: str
+    screw: tuple
+    leader: int
+    multiplier: object = 1
+    offset: float = 0.0
+    bodies: tuple[str, str] | None = None
+    limits: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
 class Loop:
     """A fundamental cycle: joint indices in traversal order with signs ``s_j``.
 
@@ -60,16 +99,25 @@ class Loop:
     frames do not coincide at ``q = 0`` need it.  Screw models leave it
     ``None`` (``C_l = I``).  It never enters the differentials, which are
     taken at a closed configuration where ``f_l = I``.
+
+    ``joints[k]`` is the *variable* of position ``k``.  ``mimic`` is empty, or
+    per position ``-1`` (the joint ``joints[k]`` itself) or the index of a
+    :class:`Mimic` of the mechanism whose leader is ``joints[k]`` (a coupled
+    joint, factor ``exp(s_k a x_j hat(Y_m))``).  A variable may then occur at
+    several positions of one loop.
     """
 
     name: str
     joints: tuple[int, ...]
     signs: tuple[int, ...]
     closure: tuple | None = None
+    mimic: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if len(self.joints) != len(self.signs):
             raise ValueError("Loop: joints and signs differ in length")
+        if self.mimic and len(self.mimic) != len(self.joints):
+            raise ValueError("Loop: mimic must be empty or give one entry per position")
 
 
 @dataclass(frozen=True)
@@ -97,6 +145,12 @@ class Mechanism:
         analysis (:mod:`pinlocal.actuation`) uses them as inputs.
     outputs : tuple of str
         Output bodies for the actuation analysis (closure YAML ``outputs:``); may be empty.
+    mimics : tuple of Mimic
+        Coupled joints (URDF ``<mimic>``), not variables; loops refer to them
+        through :attr:`Loop.mimic`.
+    limits : tuple of (float, float) or None
+        Empty, or per joint its ``(lower, upper)`` position limits in the
+        loader's joint values (``None``: unbounded); see :mod:`pinlocal.limits`.
     robot : object or None
         Robots read from URDF/MJCF/Pinocchio: a :class:`pinlocal.io.pinocchio.RobotModel`
         holding the ``pin.Model``, the closures and the map from the joint
@@ -114,6 +168,15 @@ class Mechanism:
     actuated: tuple[str, ...] = ()
     outputs: tuple[str, ...] = ()
     robot: object | None = field(default=None, compare=False, repr=False)
+    mimics: tuple[Mimic, ...] = ()
+    limits: tuple = ()
+
+    def __post_init__(self) -> None:
+        for l in self.loops:
+            for k, mi in enumerate(l.mimic):
+                if mi >= 0 and (mi >= len(self.mimics) or self.mimics[mi].leader != l.joints[k]):
+                    raise ModelError(f"{self.source or self.name}: loop '{l.name}' position {k + 1}: "
+                                     "mimic entry does not follow its leader")
 
     # ------------------------------------------------------------------ basic
     @property
@@ -142,9 +205,11 @@ class Mechanism:
         and the configuration of interest is the reference one."""
         if self.q0 is not None and any(v != 0 for v in self.q0):
             return False
-        for j in self.joints:
+        for j in (*self.joints, *self.mimics):
             if not all(is_exact(e) for e in j.screw):
                 return False
+        if not all(is_exact(sp.sympify(m.multiplier)) for m in self.mimics):
+            return False
         return all(is_exact(sp.sympify(v)) for v in self.parameter_values.values())
 
     @property
@@ -164,7 +229,9 @@ class Mechanism:
         sub = {sp.Symbol(k): vals[k] for k in self.parameters}
         joints = tuple(replace(j, screw=tuple(sp.expand(sp.sympify(e).subs(sub)) for e in j.screw))
                        for j in self.joints)
-        return replace(self, joints=joints, parameters=(), parameter_values={})
+        mimics = tuple(replace(j, screw=tuple(sp.expand(sp.sympify(e).subs(sub)) for e in j.screw))
+                       for j in self.mimics)
+        return replace(self, joints=joints, mimics=mimics, parameters=(), parameter_values={})
 
     # ------------------------------------------------------------ numeric
     def screw_array(self) -> np.ndarray:
@@ -175,6 +242,35 @@ class Mechanism:
             cached = np.array([[float(e) for e in j.screw] for j in m.joints], dtype=float).reshape(-1, 6)
             object.__setattr__(self, "_screw_array", cached)
         return cached.copy()
+
+    def loop_reference_screws(self, l: int) -> list[tuple]:
+        """Signed reference screws of loop ``l``'s positions, exact entries; one 6-tuple per position.
+
+        Position ``k`` contributes ``exp(x_{joints[k]} hat(Z_k))`` at the
+        reference with ``Z_k = s_k Y_{joints[k]}``, or ``Z_k = s_k a Y_m`` for a
+        mimic position (chain rule).  Every consumer of loop screws goes
+        through this method (or :meth:`loop_screw_array`), so that mimic
+        positions are never read as their leader's screw.
+        """
+        loop = self.loops[l]
+        out = []
+        for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
+            mi = loop.mimic[k] if loop.mimic else -1
+            if mi < 0:
+                out.append(tuple(s * sp.sympify(e) for e in self.joints[j].screw))
+            else:
+                a = sp.sympify(self.mimics[mi].multiplier)
+                out.append(tuple(s * a * sp.sympify(e) for e in self.mimics[mi].screw))
+        return out
+
+    def loop_screw_array(self, l: int) -> np.ndarray:
+        """:meth:`loop_reference_screws` as floats (parameters at their values); shape ``(m, 6)``."""
+        cache = self.__dict__.setdefault("_loop_screw_cache", {})
+        if l not in cache:
+            m = self.substituted() if self.parameters else self
+            Z = np.array([[float(e) for e in z] for z in m.loop_reference_screws(l)], dtype=float)
+            cache[l] = Z.reshape(-1, 6)
+        return cache[l]
 
     def configuration(self, q: Sequence[float] | None = None) -> np.ndarray:
         """``q`` as an array of shape ``(n,)``; ``None`` gives ``q0``."""
@@ -187,13 +283,13 @@ class Mechanism:
 
     def loop_prefix_transforms(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
         """``G_1, ..., G_m`` with ``G_k = prod_{j<=k} exp(s_j q_j hat(Y_j))`` along loop ``l``; shape ``(m, 4, 4)``."""
-        Y = self.screw_array()
+        Z = self.loop_screw_array(l)
         q = self.configuration(q)
         loop = self.loops[l]
         g = np.eye(4)
         out = np.empty((len(loop.joints), 4, 4))
-        for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
-            g = g @ exp_screw(s * Y[j], q[j])
+        for k, j in enumerate(loop.joints):
+            g = g @ exp_screw(Z[k], q[j])
             out[k] = g
         return out
 
@@ -210,10 +306,9 @@ class Mechanism:
         These are the non-zero columns of ``J_l`` in loop order.  Since
         ``exp(s_j q_j Y_j)`` commutes with ``Y_j`` the prefix may include joint ``j``.
         """
-        Y = self.screw_array()
-        loop = self.loops[l]
+        Z = self.loop_screw_array(l)
         pre = self.loop_prefix_transforms(l, q)
-        return np.array([s * (Ad(pre[k]) @ Y[j]) for k, (j, s) in enumerate(zip(loop.joints, loop.signs))]).reshape(-1, 6)
+        return np.array([Ad(pre[k]) @ Z[k] for k in range(len(Z))]).reshape(-1, 6)
 
     def jacobian(self, q: Sequence[float] | None = None) -> np.ndarray:
         """Overall constraint Jacobian ``J`` (seed eq. J), shape ``(6 gamma, n)``, floats."""

@@ -320,10 +320,10 @@ def structure(mechanism: Mechanism, *, exact: bool | None = None, tol: float | N
     dims, row_sets, loop_cols = [], [], []
     for l, loop in enumerate(mechanism.loops):
         if exact:
-            Y = sp.Matrix([[sp.sympify(e) for e in mechanism.joints[j].screw] for j in loop.joints]).T
+            Y = sp.Matrix([list(z) for z in mechanism.loop_reference_screws(l)]).T
             B = _lie_closure_basis(Y, True, tol)
         else:
-            Y = mechanism.screw_array()[list(loop.joints)].T
+            Y = mechanism.loop_screw_array(l).T
             B = _lie_closure_basis(Y, False, tol)
         d = B.shape[1]
         sets: dict[int, list[tuple[int, ...]]] = {0: [()]}

@@ -54,6 +54,13 @@ _RCOND = 1e-12           # cut-off of the minimum-norm least-squares corrector (
 class LoopClosure:
     """True loop constraints ``f_l(q0 + x) = I`` (seed eqs. fl, V) in the displacement ``x``.
 
+    The one numerical loop evaluator of the package (assembly, continuation,
+    plots and the analysis' curve checks use it).  Position ``k`` of loop
+    ``l`` is the factor ``exp(q_{v_k} hat(Z_k))`` with the signed reference
+    screws ``Z_k`` of :meth:`Mechanism.loop_reference_screws` (mimic joints
+    included, by the chain rule); all exponentials are formed at once in
+    closed form.
+
     Attributes
     ----------
     mechanism : Mechanism
@@ -69,19 +76,26 @@ class LoopClosure:
         return cls(m, m.configuration(q).copy())
 
     def __post_init__(self) -> None:
-        # screws as floats once (Mechanism.screw_array converts sympy entries on every
-        # call) with the matrices of the closed-form exponential precomputed per joint
-        Y = self.mechanism.screw_array()
-        object.__setattr__(self, "_Y", Y)
+        m = self.mechanism
+        Z = [m.loop_screw_array(l) for l in range(m.gamma)]
+        allZ = np.concatenate(Z) if Z else np.zeros((0, 6))
+        var = np.array([j for lp in m.loops for j in lp.joints], dtype=np.int64)
+        bounds = np.cumsum([0] + [len(z) for z in Z])
+        th = np.linalg.norm(allZ[:, :3], axis=1)
+        W = np.zeros((len(allZ), 3, 3))
+        W[:, 0, 1], W[:, 0, 2], W[:, 1, 2] = -allZ[:, 2], allZ[:, 1], -allZ[:, 0]
+        W[:, 1, 0], W[:, 2, 0], W[:, 2, 1] = allZ[:, 2], -allZ[:, 1], allZ[:, 0]
+        object.__setattr__(self, "_Z", allZ)
+        object.__setattr__(self, "_var", var)
+        object.__setattr__(self, "_bounds", bounds)
+        object.__setattr__(self, "_th", th)
+        object.__setattr__(self, "_W", W)
+        object.__setattr__(self, "_W2", W @ W)
         object.__setattr__(self, "_C", [None if lp.closure is None else np.asarray(lp.closure, dtype=float)
-                                        for lp in self.mechanism.loops])
-        pre = []
-        for y in Y:
-            w, v = y[:3], y[3:]
-            th = float(np.linalg.norm(w))
-            W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-            pre.append((th, W, W @ W, v.copy()))
-        object.__setattr__(self, "_pre", pre)
+                                        for lp in m.loops])
+        Y = m.screw_array()
+        scale = max([1.0] + ([float(np.max(np.abs(Y)))] if Y.size else []))
+        object.__setattr__(self, "_scale", scale)
 
     @property
     def n(self) -> int:
@@ -90,32 +104,63 @@ class LoopClosure:
     @property
     def scale(self) -> float:
         """Largest screw entry (at least 1): residuals of translations scale with it."""
-        Y = self._Y
-        return max(1.0, float(np.max(np.abs(Y)))) if Y.size else 1.0
+        return self._scale
 
-    def _exp(self, j: int, t: float) -> np.ndarray:
-        """``exp(t hat(Y_j))`` in closed form (same formulas as :func:`pinlocal.screws.exp_screw`)."""
-        th, W, W2, v = self._pre[j]
-        g = np.eye(4)
-        if th < 1e-300:
-            g[:3, 3] = t * v
-            return g
-        a = t * th
-        s, c = np.sin(a), np.cos(a)
-        g[:3, :3] += s / th * W + (1 - c) / th ** 2 * W2
-        g[:3, 3] = (t * v + (1 - c) / th ** 2 * (W @ v) + (a - s) / th ** 3 * (W2 @ v))
+    def _exps(self, q: np.ndarray) -> np.ndarray:
+        """``exp(q_{v_k} hat(Z_k))`` for every position of every loop; shape ``(P, 4, 4)``."""
+        t = q[self._var]
+        th, W, W2, v = self._th, self._W, self._W2, self._Z[:, 3:]
+        P = len(t)
+        g = np.zeros((P, 4, 4))
+        g[:, 3, 3] = 1.0
+        g[:, :3, :3] = np.eye(3)
+        rot = th > 1e-300
+        tr = ~rot
+        g[tr, :3, 3] = t[tr, None] * v[tr]
+        if rot.any():
+            a = t[rot] * th[rot]
+            s, c = np.sin(a), np.cos(a)
+            h = th[rot]
+            A = (s / h)[:, None, None]
+            B = ((1 - c) / h ** 2)[:, None, None]
+            g[rot, :3, :3] += A * W[rot] + B * W2[rot]
+            vr = v[rot]
+            Wv = np.einsum("pij,pj->pi", W[rot], vr)
+            W2v = np.einsum("pij,pj->pi", W2[rot], vr)
+            g[rot, :3, 3] = (t[rot, None] * vr + ((1 - c) / h ** 2)[:, None] * Wv
+                             + ((a - s) / h ** 3)[:, None] * W2v)
         return g
 
-    def _loop(self, l: int, q: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
-        """``f_l(q)`` and the prefix products ``G_k`` of loop ``l``."""
-        loop = self.mechanism.loops[l]
-        g = np.eye(4)
-        pre = []
-        for j, s in zip(loop.joints, loop.signs):
-            g = g @ self._exp(j, s * q[j])
-            pre.append(g)
-        f = g if self._C[l] is None else g @ self._C[l]
-        return f, pre
+    def evaluate(self, x: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """Residual (top 3x4 blocks of ``f_l(q0 + x) - I``, shape ``(12 gamma,)``) and its exact Jacobian (``(12 gamma, n)``)."""
+        q = self.q0 + np.asarray(x, dtype=float)
+        m = self.mechanism
+        E = self._exps(q)
+        r = np.zeros(12 * m.gamma)
+        out = np.zeros((12 * m.gamma, m.n)) if jacobian else None
+        for l in range(m.gamma):
+            a, b = self._bounds[l], self._bounds[l + 1]
+            pre = np.empty((b - a, 4, 4))
+            g = np.eye(4)
+            for k in range(a, b):
+                g = g @ E[k]
+                pre[k - a] = g
+            f = g if self._C[l] is None else g @ self._C[l]
+            r[12 * l:12 * l + 12] = (f - np.eye(4))[:3, :].ravel()
+            if not jacobian or b == a:
+                continue
+            # Z_k(q) = Ad_{G_k} Z_k: w = R w_k, v = R v_k + p x w; column block hat(Z_k(q)) f
+            R, p = pre[:, :3, :3], pre[:, :3, 3]
+            w = np.einsum("pij,pj->pi", R, self._Z[a:b, :3])
+            v = np.einsum("pij,pj->pi", R, self._Z[a:b, 3:]) + np.cross(p, w)
+            Wm = np.zeros((b - a, 3, 3))
+            Wm[:, 0, 1], Wm[:, 0, 2], Wm[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+            Wm[:, 1, 0], Wm[:, 2, 0], Wm[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+            blk = np.empty((b - a, 3, 4))
+            blk[:, :, :3] = Wm @ f[:3, :3]
+            blk[:, :, 3] = np.einsum("pij,j->pi", Wm, f[:3, 3]) + v
+            np.add.at(out[12 * l:12 * l + 12].T, self._var[a:b], blk.reshape(b - a, 12))
+        return r, out
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         """Top 3x4 blocks of ``f_l(q0 + x) - I``, stacked; shape ``(12 gamma,)``."""
@@ -124,29 +169,6 @@ class LoopClosure:
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Exact Jacobian of :meth:`residual`; shape ``(12 gamma, n)``."""
         return self.evaluate(x)[1]
-
-    def evaluate(self, x: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-        """Residual and (optionally) Jacobian at once."""
-        q = self.q0 + np.asarray(x, dtype=float)
-        m = self.mechanism
-        r = np.zeros(12 * m.gamma)
-        out = np.zeros((12 * m.gamma, m.n)) if jacobian else None
-        for l, loop in enumerate(m.loops):
-            f, pre = self._loop(l, q)
-            r[12 * l:12 * l + 12] = (f - np.eye(4))[:3, :].ravel()
-            if not jacobian:
-                continue
-            for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
-                # s_j S_j = Ad_{G_k} (s_j Y_j): rotate w, v = R v_j + p x (R w_j)
-                R, p = pre[k][:3, :3], pre[k][:3, 3]
-                w = s * (R @ self._Y[j, :3])
-                v = s * (R @ self._Y[j, 3:]) + np.cross(p, w)
-                Wm = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-                blk = np.empty((3, 4))
-                blk[:, :3] = Wm @ f[:3, :3]
-                blk[:, 3] = Wm @ f[:3, 3] + v
-                out[12 * l:12 * l + 12, j] += blk.ravel()
-        return r, out
 
 
 @dataclass(frozen=True)

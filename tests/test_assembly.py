@@ -21,6 +21,7 @@ from pinlocal.io.pinocchio import check
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MODELS = os.path.join(ROOT, "models")
+from conftest import SHARED_CORPUS as CORPUS  # noqa: E402
 
 
 def _rank(m, q=None, tol=1e-9):
@@ -178,3 +179,45 @@ def test_assemble_holding_the_actuated_joints():
     assert a.closure_residual() < 1e-12 and _pin_closure_error(a) < 1e-12
     with pytest.raises(pinlocal.ModelError, match="hold: 'nope'"):
         assemble(m, start, hold=["nope"])
+
+
+def test_assemble_holds_the_named_joints_and_reports(tmp_path):
+    m = pinlocal.load(os.path.join(MODELS, "rssr.urdf"))
+    start = np.random.default_rng(3).uniform(-0.3, 0.3, m.n)
+    a, rep = assemble(m, start, hold="inputs", report=True)
+    i = m.joint_index("crank")
+    assert a.q0[i] == start[i]                 # held exactly
+    assert rep.held == ("crank",) and rep.starts >= 1 and rep.residual < 1e-12
+    assert _pin_closure_error(a) < 1e-12
+    assert rep.configuration == a.q0           # no re-basing in this model
+    with pytest.raises(pinlocal.errors.ModelError, match="not a joint"):
+        assemble(m, start, hold=["nope"])
+
+
+def test_assemble_refuses_a_loop_that_cannot_close():
+    # a planar 4-bar (bars of length <= 1) whose closure asks its end 10 units away: no closed configuration
+    from pinlocal.mechanism import Joint, Loop, Mechanism
+    pts = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    joints = tuple(Joint(f"j{k}", "revolute", (0, 0, 1, y, -x, 0)) for k, (x, y) in enumerate(pts))
+    far = ((1.0, 0.0, 0.0, 10.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    m = Mechanism("far", joints, (Loop("L", (0, 1, 2, 3), (1, 1, 1, 1), far),))
+    with pytest.raises(NotClosedError, match="does not close even on its own"):
+        assemble(m, time_limit=10)
+
+
+@pytest.mark.skipif(not os.path.isdir(CORPUS), reason="needs ../shared/corpus")
+def test_kangaroo_is_refused_quickly_with_its_reason(capsys):
+    # its knee loop closedloop7 (3 revolute joints, a 6d closure) cannot close: one line, exit 2
+    path = os.path.join(CORPUS, "kangaroo_like", "robot.urdf")
+    assert main(["analyze", path, "--assemble", "--time-limit", "30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "closedloop7" in err[0] and "does not close even on its own" in err[0]
+
+
+def test_assemble_cli_prints_the_found_configuration(capsys):
+    path = os.path.join(MODELS, "rssr.urdf")
+    assert main(["analyze", path, "--assemble", "--at", "0.1,0,0,0,0,0,0,0", "--hold", "crank"]) == 0
+    out = capsys.readouterr().out
+    line = next(l for l in out.splitlines() if l.startswith("assembled:"))
+    assert "holding crank" in line and "q = (0.1," in line
+    assert main(["analyze", path, "--hold", "crank"]) == 2

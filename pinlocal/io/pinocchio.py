@@ -665,8 +665,9 @@ def build_pinocchio_model(mech: Mechanism) -> ChainModel:
     for l, loop in enumerate(m.loops):
         parent, parentM = 0, np.eye(4)
         ids = []
-        for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
-            jm, M = _frame_of_screw(s * Y[j], where, m.joints[j].name)
+        Z = m.loop_screw_array(l)
+        for k, j in enumerate(loop.joints):
+            jm, M = _frame_of_screw(Z[k], where, m.joints[j].name)
             jid = model.addJoint(parent, jm, pin.SE3(inverse_transform(parentM) @ M), f"{loop.name}:{k + 1}:{m.joints[j].name}")
             model.appendBodyToJoint(jid, pin.Inertia.Identity(), pin.SE3.Identity())
             ids.append(jid)

@@ -36,9 +36,9 @@ def exact_jacobian(mechanism: Mechanism) -> flint.fmpq_mat:
     mech = mechanism.substituted() if mechanism.parameters else mechanism
     rows = [[flint.fmpq(0)] * mech.n for _ in range(6 * mech.gamma)]
     for l, loop in enumerate(mech.loops):
-        for j, s in zip(loop.joints, loop.signs):
+        for j, z in zip(loop.joints, mech.loop_reference_screws(l)):
             for c in range(6):
-                rows[6 * l + c][j] += s * to_fmpq(sp.sympify(mech.joints[j].screw[c]))
+                rows[6 * l + c][j] += to_fmpq(sp.sympify(z[c]))
     return flint.fmpq_mat(rows) if rows else flint.fmpq_mat(0, mech.n)
 
 

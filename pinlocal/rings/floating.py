@@ -233,7 +233,8 @@ class FPoly:
         for d, v in self.c.items():
             e_loc = monomials(self.m, d)
             e = np.zeros((len(e_loc), n), dtype=np.int64)
-            e[:, joints] = e_loc
+            # a variable may occur at several loop positions (mimic joints): add, do not overwrite
+            np.add.at(e.T, joints, e_loc.T)
             idx = _index_lookup(n, d)(e) if n else np.zeros(len(e), dtype=np.int64)
             w = np.zeros(comb(n + d - 1, d) if n else 1)
             np.add.at(w, idx, v)
