@@ -270,7 +270,7 @@ class Mechanism:
             m = self.substituted() if self.parameters else self
             Z = np.array([[float(e) for e in z] for z in m.loop_reference_screws(l)], dtype=float)
             cache[l] = Z.reshape(-1, 6)
-        return cache[l]
+        return cache[l].copy()
 
     def configuration(self, q: Sequence[float] | None = None) -> np.ndarray:
         """``q`` as an array of shape ``(n,)``; ``None`` gives ``q0``."""
