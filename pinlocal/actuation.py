@@ -647,6 +647,16 @@ def actuation_json(act: Actuation | None) -> dict | None:
             "locked": act.locked.json()}
 
 
+def moving_bodies(mech: Mechanism, q, x: np.ndarray, rtol: float = 1e-6) -> list[str]:
+    """Bodies whose twist along the joint rates ``x`` (n,) is not zero (``[]`` without a body graph)."""
+    if not has_bodies(mech):
+        return []
+    paths = body_paths(mech)
+    tw = {b: body_twist_jacobian(mech, b, q) @ x for b, (js, _) in paths.items() if js}
+    top = max((float(np.linalg.norm(v)) for v in tw.values()), default=0.0)
+    return [b for b, v in tw.items() if top > 0 and float(np.linalg.norm(v)) > rtol * top and "#" not in b]
+
+
 def _joint_list(mech: Mechanism, v: np.ndarray, rtol: float = 1e-6) -> str:
     top = float(np.max(np.abs(v))) if v.size else 0.0
     parts = [f"{mech.joints[j].name} {v[j] / top:+.3g}" for j in range(v.size) if top > 0 and abs(v[j]) > rtol * top]
@@ -657,10 +667,12 @@ def _twist_text(act: Actuation, v: np.ndarray) -> str:
     outs = resolve_outputs(act.mechanism, list(act.outputs))
     O = output_jacobian(act.mechanism, outs, act.q)
     t = O @ v
+    t[np.abs(t) < 1e-9 * max(float(np.max(np.abs(t))), 1e-300)] = 0.0      # display: rounding noise off
     out = []
     for k, o in enumerate(outs):
         w, u = t[6 * k:6 * k + 3], t[6 * k + 3:6 * k + 6]
-        out.append(f"{o.name}: omega ({', '.join(f'{x:+.3g}' for x in w)}), v ({', '.join(f'{x:+.3g}' for x in u)})")
+        out.append(f"twist of {o.name}: omega ({', '.join(f'{x:+.3g}' for x in w)}), "
+                   f"v ({', '.join(f'{x:+.3g}' for x in u)}) in the world frame")
     return "; ".join(out)
 
 
@@ -689,17 +701,19 @@ def actuation_text(act: Actuation) -> str:
     par = []
     k = len(act.inputs)
     locked_s = "both inputs locked" if k == 2 else ("the input locked" if k == 1 else f"all {k} inputs locked")
+    idle_s = "" if gen.passive == 0 else f" besides its {gen.passive} idle motion(s)"
     if act.type_II:
         extra = at.passive - gen.passive
-        what = (_twist_text(act, act.type2_motion[:, 0]) if act.outputs and act.type2_motion.shape[1]
-                else "joints " + _joint_list(m, act.type2_motion[:, 0]) if act.type2_motion.shape[1] else "")
-        par.append(f"TYPE II (parallel) singularity: with {locked_s} the linkage can still move in {extra} "
-                   f"direction(s) beyond its {gen.passive} generic passive motion(s) to first order"
-                   + (f" (the outputs move: {what})" if what else "") + "."
+        moves = ""
+        if act.type2_motion.shape[1]:
+            moves = (f"; the outputs move with it ({_twist_text(act, act.type2_motion[:, 0])})" if act.outputs
+                     else f"; it moves joints {_joint_list(m, act.type2_motion[:, 0])}")
+        par.append(f"TYPE II (parallel) singularity: with {locked_s} the linkage can still move to first order"
+                   f"{idle_s} ({extra} extra direction(s){moves})."
                    + _locked_sentence(act.locked, "type-II", locked_s))
     else:
-        par.append(f"No type II (parallel) singularity: with {locked_s} the linkage keeps only its "
-                   f"{gen.passive} generic passive motion(s).")
+        par.append(f"No type II (parallel) singularity: with {locked_s} the linkage cannot move"
+                   + (f" except for its {gen.passive} idle motion(s)." if gen.passive else "."))
     if act.type_I is None:
         par.append("Type I (serial) singularities need outputs (--outputs).")
     elif act.type_I:
@@ -735,6 +749,7 @@ def actuation_text(act: Actuation) -> str:
         label = "idle" if act.outputs else "passive (idle when the inputs determine the outputs)"
         lines.append(f"  {len(act.idle_joints)} {label} motion(s) at generic nearby points:")
         for i, js in enumerate(act.idle_joints):
-            lines.append(f"    {i + 1}: {', '.join(js)}")
+            bodies = moving_bodies(m, act.q, act.idle_motions[:, i])
+            lines.append(f"    {i + 1}: joints {', '.join(js)}" + (f" (turns {', '.join(bodies)})" if bodies else ""))
     lines.extend(f"  note: {t}" for t in act.notes)
     return "\n".join(lines)
