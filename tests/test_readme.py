@@ -21,3 +21,16 @@ def test_readme_python_api_example_runs(monkeypatch):
     assert lines[1].startswith("bifurcation 1")
     assert any(line.startswith("cusp 0") for line in lines)
     assert lines[-1] == "4 80"
+
+
+def test_readme_actuation_example_runs(monkeypatch):
+    text = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read()
+    section = text.split("## Actuated robots", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    monkeypatch.chdir(ROOT)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {})
+    lines = out.getvalue().splitlines()
+    assert lines[0] == "True 1 0" and lines[1] == "isolated 2"
+    assert lines[2] == "{'local_dof': 0, 'type': 'isolated', 'rigidity_order': 2}"
