@@ -40,10 +40,12 @@ from .errors import UnsupportedError
 from .conditioning import Conditioning, conditioning
 from .expansion import expand
 from .local import Germ, HalfBranch, Reduction, germ, reduce
+from .local.splitting import SplitGerm, _type_of, germ_components
 from .maxrank import _screws_exact, max_rank, max_rank_exact, max_rank_float, screw_algebra_bound
 from .linalg import numerical_rank
 from .mechanism import Mechanism
 from .motions import LoopClosure, correct
+from .products import loop_groups, product_components, product_sequence, strata_dimension, sub_mechanism
 from .rings import is_zero
 from .tolerances import DEFAULT_TOL, Tolerances
 from .units import Units, dimensionless
@@ -53,6 +55,8 @@ __all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "a
 
 _SCHEDULE_2D = (4, 5, 6, 8, 12, 16)
 _SCHEDULE_HIGH = (3, 5, 6)     # d >= 3: stop at 3 when the bifurcation equations vanish (regular)
+_SCHEDULE_MORE = (8, 10)       # d >= 3: orders tried when the true V does not confirm the answer
+_SCHEDULE_MORE_2D = (20,)
 _CLOSE_MARGIN = 10.0           # a rank decision within this factor of the tolerance is reported as close
 _NEAR = 1e-2                   # warn in the text when a configuration of lower rank is nearer (dimensionless)
 
@@ -172,28 +176,36 @@ def _regular_germ(d: int) -> Germ:
     return Germ(d, hb, "regular", 1, None, [], 1, d, d)
 
 
-def components(g: Germ) -> list[dict]:
-    """Local irreducible pieces of ``V`` at ``q0`` (SPEC 5.2 ``components``) from a germ.
+def _confirm_pieces(mech: Mechanism, red: Reduction, gm: SplitGerm, tols: Tolerances, s: float = 1e-3) -> bool:
+    """Newton-project sample points of every piece (through ``x(u)``) onto the TRUE ``V``: the gap must be tiny."""
+    system = LoopClosure.at(mech, red.q)
+    for u in gm.samples(s):
+        xp = red.x_at(u)
+        xc, _, ok = correct(system, xp, tol=tols.residual)
+        scale = max(float(np.linalg.norm(u)), 1e-300)
+        if not ok or np.linalg.norm(xc - xp) > tols.projection * scale:
+            return False
+    return True
 
-    A real analytic curve germ is a union of irreducible branches, each made of two real
-    half-branches (it is homeomorphic to a line through 0), smooth or not.
-    """
-    if g.type == "isolated" or g.local_dimension == 0:
-        return [{"dimension": 0, "smooth": True}]
-    if g.local_dimension == 1 and g.half_branches:
-        smooth = sum(1 for h in g.half_branches if h.smooth)
-        rough = len(g.half_branches) - smooth
-        return ([{"dimension": 1, "smooth": True}] * (smooth // 2)
-                + [{"dimension": 1, "smooth": False}] * max(rough // 2, 1 if rough else 0))
-    pieces = getattr(g, "components", None)
-    if pieces:
-        return [dict(c) for c in pieces]
-    return [{"dimension": g.local_dimension, "smooth": g.type == "regular"}]
+
+def _confirm(mech: Mechanism, red: Reduction, gm: Germ, tols: Tolerances) -> bool | None:
+    """The check on the true ``V`` an answer resting on the truncation needs (``None``: none needed)."""
+    if isinstance(gm, SplitGerm) and gm.method in ("sheets", "product") and gm.sampler is not None:
+        return _confirm_pieces(mech, red, gm, tols)
+    if gm.type == "regular" and gm.min_order is None and red.d > 0:
+        return _confirm_regular(mech, red, red.q, tols)
+    return None
 
 
 def _series_germ(mech: Mechanism, q: np.ndarray | None, order: int | None, tols: Tolerances,
                  first: Reduction, notes: list) -> tuple[Reduction, Germ, bool | None]:
-    """The seed's way: raise the order until two consecutive orders give the same germ (module docstring)."""
+    """The seed's way: raise the order until two consecutive orders give the same germ (module docstring).
+
+    An answer that rests on the truncation (vanishing bifurcation equations, smooth sheets) must
+    also survive the Newton projection onto the true ``V``; otherwise higher orders are tried
+    (:data:`_SCHEDULE_MORE`) and, if none is confirmed, the germ is refused (never "regular"
+    against the evidence).
+    """
     if order is not None:
         schedule = (int(order),)
     else:
@@ -225,12 +237,35 @@ def _series_germ(mech: Mechanism, q: np.ndarray | None, order: int | None, tols:
     red, gm = result
     if len(schedule) > 1 and result is prev and order is None and schedule[-1] == red.order:
         notes.append(f"answer determined at order {red.order} but not re-confirmed at a higher order")
-    confirmed = None
-    if gm.type == "regular" and gm.min_order is None and red.d > 0:
-        confirmed = _confirm_regular(mech, red, red.q, tols)
-        if not confirmed:
-            notes.append("numerical check: points of x(u) do not project onto V within tolerance; "
-                         "the bifurcation equations may vanish only to the computed order")
+    confirmed = _confirm(mech, red, gm, tols)
+    if confirmed is False and last_red.order > red.order:
+        # the agreeing higher order carries a longer x(u): confirm with it before raising further
+        try:
+            gm_last = germ(last_red.g, last_red.d, last_red.order, last_red.exact, tols)
+        except UnsupportedError:
+            gm_last = None
+        if gm_last is not None and _summary(gm_last) == _summary(gm) and _confirm(mech, last_red, gm_last, tols):
+            return last_red, gm_last, True
+    if confirmed is False:
+        tried = [red.order]
+        more = [K for K in (_SCHEDULE_MORE_2D if red.d <= 2 else _SCHEDULE_MORE) if K > last_red.order]
+        for K in ([] if order is not None else more):
+            red2 = reduce(mech, K, q=q, tol=tols, previous=last_red)
+            last_red = red2
+            tried.append(K)
+            try:
+                gm2 = germ(red2.g, red2.d, K, red2.exact, tols)
+            except UnsupportedError:
+                continue
+            if _confirm(mech, red2, gm2, tols) is not False:
+                notes.append(f"order raised to {K}: the answer at order {red.order} did not survive the "
+                             "Newton projection onto the true V")
+                return red2, gm2, _confirm(mech, red2, gm2, tols)
+        what = ("V is smooth" if gm.type == "regular" else
+                f"V is a union of {len(germ_components(gm))} smooth pieces")
+        raise UnsupportedError(
+            f"{mech.source or mech.name}: the bifurcation equations through order {max(tried)} say {what}, "
+            "but points of those pieces do not project onto the true V (Newton); not decided")
     return red, gm, confirmed
 
 
@@ -286,6 +321,10 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         if confirmed is False:
             notes.append("numerical check: points of q0 + ker J do not project onto V with an O(s^2) gap")
     else:
+        groups, free = loop_groups(original)
+        if len(groups) + len(free) > 1:
+            return _product_analysis(original, q, order, tols, with_strata, groups, free, first, units,
+                                     bound, cond)
         red, gm, confirmed = _series_germ(mech, first.q, order, tols, first, notes)
     cone = tangent_cone(red, gm)
     scale = units.scale()
@@ -303,10 +342,14 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         kinematic = False          # rank d_max is locally constant (lower semicontinuity)
     if with_strata:
         from .strata import rank_strata
-        sr = rank_strata(mech, red, tol=tols, max_rank=d_max)
-        strata = [(int(k), int(dim)) for k, dim in sr.strata]
-        if sr.kinematic is not None:
-            kinematic = bool(sr.kinematic) or cspace
+        try:
+            sr = rank_strata(mech, red, tol=tols, max_rank=d_max)
+        except UnsupportedError as exc:      # the germ of V is decided; say which L_k is not
+            notes.append(f"rank strata not decided ({exc}); rank_strata omitted")
+        else:
+            strata = [(int(k), int(dim)) for k, dim in sr.strata]
+            if sr.kinematic is not None:
+                kinematic = bool(sr.kinematic) or cspace
     if gm.type == "isolated" and sr is None:
         kinematic = False          # V = {q0} near q0: the differential DOF is trivially constant on it
     certified = _certified(red, cond, confirmed, notes, tol)
@@ -321,8 +364,71 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
                     branches=branches, type=gm.type,
                     singularity={"constraint": bool(constraint), "kinematic": kinematic, "cspace": bool(cspace)},
                     rank_strata=strata, strata=sr, reduction=red, germ=gm, confirmed=confirmed,
-                    notes=notes, configuration=configuration, components=components(gm),
+                    notes=notes, configuration=configuration, components=germ_components(gm),
                     conditioning=cond, certified=certified, units=units, tolerances=tols)
+
+
+def _product_analysis(original: Mechanism, q: Sequence[float] | None, order: int | None, tols: Tolerances,
+                      with_strata: bool, groups: list, free: list, first: Reduction, units: Units,
+                      bound: int, cond: Conditioning) -> Analysis:
+    """Loops sharing no joints (:mod:`pinlocal.products`): analyse every group, combine into one answer."""
+    qm = None if q is None else np.asarray(q, dtype=float)
+    subs = []
+    for joints, loops in groups:
+        sub = sub_mechanism(original, joints, loops)
+        subs.append((joints, analyze(sub, q=None if qm is None else qm[joints], order=order, tol=tols,
+                                     with_strata=with_strata)))
+    nf = len(free)
+    comps = product_components([a.components for _, a in subs], nf)
+    typ = _type_of(comps)
+    dof = sum(a.local_dof for _, a in subs) + nf
+    rank = sum(a.rank for _, a in subs)
+    d_max = sum(a.max_rank for _, a in subs)
+    notes = [f"loops in {len(subs)} groups sharing no joints{' and %d free joint(s)' % nf if nf else ''}: "
+             "V is the product of their germs"]
+    for _, a in subs:
+        notes.extend(f"[{a.mechanism.name}] {t}" for t in a.notes)
+    branches = []
+    if dof == 1:
+        for joints, a in subs:
+            for b in a.branches:
+                t = np.zeros(original.n)
+                t[joints] = b.tangent
+
+                def point(s, b=b, joints=joints):
+                    x = np.zeros(original.n)
+                    x[joints] = b.predict(s)
+                    return x
+                branches.append(Branch(t, b.smooth, b.ramification, _point=point))
+    seq, top = product_sequence([a.cone.sequence for _, a in subs], nf)
+    cone = TangentCone(max(a.cone.order for _, a in subs), sum(a.cone.dimension for _, a in subs) + nf,
+                       [], [], seq, all(a.cone.full for _, a in subs))
+    kins = [a.singularity["kinematic"] for _, a in subs]
+    kinematic = True if any(k is True for k in kins) else (False if all(k is False for k in kins) else None)
+    strata = []
+    if with_strata and all(a.rank_strata or a.rank == a.max_rank for _, a in subs):
+        facs = [(a.rank, a.max_rank, a.local_dof, dict(a.rank_strata)) for _, a in subs]
+        for k in range(rank + 1, d_max + 1):
+            dim = strata_dimension(k, facs, nf)
+            if dim is None:
+                strata = []
+                break
+            strata.append((k, dim))
+    gm = SplitGerm(dof, [], typ, max(a.approximation_order for _, a in subs), None, [], cone.order,
+                   cone.dimension, first.d, sequence=seq, components=tuple(comps), method="product")
+    confs = [a.confirmed for _, a in subs]
+    confirmed = False if any(c is False for c in confs) else (True if any(c for c in confs) else None)
+    configuration = units.to_model(first.mechanism.configuration(first.q))
+    return Analysis(mechanism=original, q=None if first.q is None else units.to_model(first.q), exact=first.exact,
+                    tol=tols.rank, closure_residual=max(a.closure_residual for _, a in subs),
+                    rank=rank, max_rank=d_max, screw_algebra_bound=bound, differential_dof=original.n - rank,
+                    local_dof=dof, approximation_order=max(a.approximation_order for _, a in subs), cone=cone,
+                    branches=branches, type=typ,
+                    singularity={"constraint": rank < d_max, "kinematic": kinematic,
+                                 "cspace": typ not in ("regular", "isolated")},
+                    rank_strata=strata, strata=None, reduction=first, germ=gm, confirmed=confirmed,
+                    notes=notes, configuration=configuration, components=comps, conditioning=cond,
+                    certified=all(a.certified for _, a in subs), units=units, tolerances=tols)
 
 
 def _certified(red: Reduction, cond: Conditioning, confirmed: bool | None, notes: list, tol: float) -> bool:
@@ -421,6 +527,11 @@ def analysis_text(a: Analysis) -> str:
         for v, ex in zip(c.lines, c.exact_lines):
             parts.append(linear_forms_text(ex) if ex is not None else "span" + _vec(v))
         cone_s = " ∪ ".join(parts)
+        if not parts and a.components and all(p["smooth"] for p in a.components):
+            cone_s = (f"the union of the tangent spaces of the {len(a.components)} smooth pieces "
+                      f"(linear spaces of dimension {c.dimension} in ker J)")
+        elif not parts:
+            cone_s = f"a cone of dimension {c.dimension} in ker J"
     out.append(f"kinematic tangent cone C^K V = {cone_s}; K^i stable from i = {c.order}, dimension {c.dimension}")
     out.append("  dim K^i: " + ", ".join(f"K^{i} {'?' if dim is None else dim}" for i, dim in c.sequence))
     out.append(f"type: {a.type} — {type_description(a.type, at)}")

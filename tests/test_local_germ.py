@@ -165,8 +165,18 @@ def test_three_unknowns_isolated_certificate():
 
 
 def test_three_unknowns_undecided_raises():
+    # xy + z^3 = 0: the quadratic part splits into two planes but the cubic obstructs the splitting
+    # (xy = -z^3 is one singular surface, not two sheets): refused, not guessed
     with pytest.raises(UnsupportedError):
-        germ([{(2, 0, 0): 1, (0, 2, 0): -1}], 3, 5, exact=True)     # a real cone x^2 = y^2 in R^3
+        germ([{(1, 1, 0): 1, (0, 0, 3): 1}], 3, 5, exact=True)
+
+
+def test_three_unknowns_two_planes():
+    # x^2 = y^2 in R^3 (z free): the planes x = y and x = -y, two smooth surfaces crossing (hand-derived)
+    from pinlocal.local.splitting import germ_components
+    g = germ([{(2, 0, 0): 1, (0, 2, 0): -1}], 3, 5, exact=True)
+    assert (g.type, g.local_dimension) == ("bifurcation", 2)
+    assert germ_components(g) == [{"dimension": 2, "smooth": True}] * 2
 
 
 def test_three_unknowns_smooth_curves():

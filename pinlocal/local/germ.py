@@ -18,6 +18,7 @@ from ..tolerances import Tolerances
 from .germ_numeric import _germ_high
 from .germ_types import ConeLine, Germ, HalfBranch, _series_mul
 from .puiseux import _germ2
+from .splitting import SplitGerm, split_germ
 
 __all__ = ["germ"]
 
@@ -115,6 +116,9 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) ->
         return Germ(0, [], "isolated", order, m_min, [ConeLine(np.array([1.0]), (1,), m_min)], m_min, 0, 1)
     if d == 2:
         return _germ2(eqs, order, exact, tols, m_min)
+    split = split_germ(eqs, d, order, exact, tols, lambda sub, k: _germ(sub, k, order, exact, tols))
+    if split is not None:
+        return split
     return _germ_high(eqs, d, order, m_min, tols)
 
 
@@ -154,6 +158,9 @@ def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerance
     rest = [compose_terms(eqs[a], us, R) for a in range(len(eqs)) if a not in rows]
     sub = _as_dicts([export(v, R) for v in rest if not is_zero(v)], d2, order, exact)
     if not exact:
+        # cancellation leaves round-off: measure it against the input equations, not against itself
+        ref = max(abs(float(c)) for e in eqs for c in e.values())
+        sub = [f for f in ({m: c for m, c in e.items() if abs(c) > tols.zero * ref} for e in sub) if f]
         sub = _clean(sub, tols.zero)
     inner = _germ(sub, d2, order, exact, tols)
     # map back through v -> u(v)
@@ -172,8 +179,24 @@ def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerance
     for ln in inner.cone_lines:
         v = lin_map @ ln.direction
         lines.append(ConeLine(v / np.linalg.norm(v), None, ln.contact))
+    if isinstance(inner, SplitGerm):
+        return _split_through(inner, C, E, hbs, lines, order, d)
     return Germ(inner.local_dimension, hbs, inner.type, order, inner.min_order, lines,
                 inner.cone_order, inner.cone_dimension, d)
+
+
+def _split_through(inner: SplitGerm, C: np.ndarray, E: np.ndarray, hbs: list, lines: list, order: int,
+                   d: int) -> SplitGerm:
+    """A split germ in the eliminated coordinates ``v`` carried back through ``u = u(v)``."""
+    def sampler(s: float, rng) -> list:
+        out = []
+        for v in inner.sampler(s, rng) if inner.sampler is not None else []:
+            mon = np.prod(v[None, :] ** E, axis=1)
+            out.append(C @ mon)
+        return out
+    return SplitGerm(inner.local_dimension, hbs, inner.type, order, inner.min_order, lines,
+                     inner.cone_order, inner.cone_dimension, d, sequence=inner.sequence,
+                     components=inner.components, method=inner.method, sampler=sampler)
 
 
 def _compose_float_series(C: np.ndarray, E: np.ndarray, v: np.ndarray) -> np.ndarray:
