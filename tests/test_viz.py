@@ -5,15 +5,13 @@ hand, bodies of the two Watt linkages and link VIII); the TOML files' own
 "point" fields for concurrent (spherical/universal) joint anchors; rigid-body
 consistency (every joint is carried to the same place by both of its bodies,
 which holds only on V); the seed's x1-x2 quartic of V^2 (double-Watt); the
-seed's cone of the folded 4-bar; headless Chromium for the page.
+seed's cone of the folded 4-bar. Pages in headless Chromium: tests/test_pages.py.
 """
 import base64
 import os
 import re
-import shutil
 import subprocess
 import sys
-import tempfile
 import urllib.request
 
 try:
@@ -169,39 +167,6 @@ def test_animation_frames_close_the_loops_and_start_at_q0(double_watt_page):
                 pb = T[b][0] @ g.anchors[j] + T[b][1]
                 assert np.linalg.norm(pa - pb) < 1e-7, (grp.label, f, m.joint_names[j])
         assert max(m.closure_residual(q) for q in grp.frames) < 1e-9
-
-
-def _browser():
-    for exe in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
-        p = shutil.which(exe)
-        if p:
-            return p
-    return None
-
-
-@pytest.mark.skipif(_browser() is None, reason="no headless Chromium/Chrome installed")
-def test_page_renders_offline_in_headless_chromium(double_watt_page, tmp_path):
-    _, _, html = double_watt_page
-    page = tmp_path / "scene.html"
-    page.write_text(html, encoding="utf-8")
-    shot = tmp_path / "shot.png"
-    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-           "--disable-component-update", "--disable-sync", "--no-first-run",
-           "--host-resolver-rules=MAP * ~NOTFOUND",           # any network access would fail
-           f"--user-data-dir={tempfile.mkdtemp(dir=tmp_path)}", f"--screenshot={shot}",
-           "--window-size=800,600", "--virtual-time-budget=1000", page.as_uri()]
-    try:
-        subprocess.run(cmd, capture_output=True, timeout=90)
-    except subprocess.TimeoutExpired:
-        pytest.skip("headless browser did not finish in 90 s")
-    assert shot.exists()
-    import matplotlib.image as mpimg
-    img = mpimg.imread(str(shot))[..., :3]
-    r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    # meshcat's background is a blue gradient; the linkage (orange joints, coloured bars, red motion)
-    # is the only thing with strong red
-    warm = np.count_nonzero((r > 0.6) & (b < 0.45))
-    assert warm > 400
 
 
 # ------------------------------------------------------------------ plots

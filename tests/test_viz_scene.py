@@ -195,3 +195,52 @@ def test_picture_of_a_robot_uses_its_meshes(tmp_path):
     # the meshes cover a good part of the panels (the background is white)
     assert np.mean(np.any(img < 0.9, axis=-1)) > 0.05
     assert len(info.panels) == 3 and info.singular_joints == []
+
+
+# ------------------------------------------------------------------ c-space plots
+
+@pytest.mark.parametrize("name, variables", [("five_bar", (0, 1)), ("four_bar", (0, 1)), ("five_bar", (1, 3))])
+def test_section_rays_match_their_curves_and_colours_do_not_repeat(name, variables):
+    from pinlocal.viz.plots import curve_pairs, section_curves, section_figure, tangent_ray
+    m = _model(name)
+    R = 0.3
+    sec = section_curves(m, variables, order=2, window=R)
+    V = sec.of_kind("V")
+    rays = 0
+    for c in V:
+        end = tangent_ray(c, variables, R)
+        if end is None:
+            continue
+        rays += 1
+        # the traced curve leaves q0 along its ray: compare with its first secants (|x| <~ 0.03)
+        k = max(1, min(len(c.x) - 1, 3))
+        sec_dir = c.x[k][list(variables)]
+        if np.linalg.norm(sec_dir) < 1e-3 * np.linalg.norm(c.x[k]):
+            continue                                    # moves (almost) orthogonally to this plane
+        cosang = float(sec_dir @ end) / (np.linalg.norm(sec_dir) * np.linalg.norm(end))
+        assert cosang > 0.995, (c.label, cosang)
+        # and is drawn to the first-order prediction at the curve's own length (or the window)
+        assert np.max(np.abs(end)) <= R * (1 + 1e-12)
+    assert rays >= 2
+    pairs = curve_pairs(V)
+    assert sorted(i for p in pairs for i in p) == list(range(len(V)))
+    fig = section_figure(sec, m)
+    handles, labels = fig.axes[0].get_legend_handles_labels()
+    colours = [h.get_color() for h, t in zip(handles, labels) if t.startswith("V:")]
+    assert len(colours) == len(pairs) == len(set(colours))
+    import matplotlib.pyplot as plt
+    plt.close(fig)
+
+
+def test_build_scene_on_a_pinocchio_meshcat_visualizer():
+    import pinocchio as pin
+    from pinocchio.visualize import MeshcatVisualizer
+    from pinlocal.viz.meshcat_scene import _visualizer, build_scene
+    m = _model("four_bar")
+    with _visualizer(quiet=True) as vis:
+        viz = MeshcatVisualizer(pin.Model(), pin.GeometryModel(), pin.GeometryModel())
+        viz.initViewer(viewer=vis)
+        info = build_scene(viz, m, motions=candidate_motions(m, steps=4))
+        html = vis.static_html()
+    assert [g.label for g in info.groups] == ["A", "B"]
+    assert "/meshcat/pinlocal/motions/A" in str(_commands(html))

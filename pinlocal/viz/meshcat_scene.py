@@ -270,9 +270,10 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
 
     Parameters
     ----------
-    vis : meshcat.Visualizer
-        Any visualizer: one of :func:`scene_html`, your own, or the ``.viewer`` of a
-        Pinocchio ``MeshcatVisualizer``.  Everything is drawn under ``/pinlocal``.
+    vis : meshcat.Visualizer or pinocchio.visualize.MeshcatVisualizer
+        Any visualizer: one of :func:`scene_html`, your own, or a Pinocchio
+        ``MeshcatVisualizer`` after ``initViewer`` (its ``.viewer`` is used).
+        Everything is drawn under ``/pinlocal``.
     mech : Mechanism
     q : array_like (n,), optional
         Configuration shown (default ``mech.q0``); it must close the loops.
@@ -288,6 +289,8 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
     SceneInfo
     """
     meshcat, _, _ = _meshcat()
+    if not hasattr(vis, "set_object") and hasattr(vis, "viewer"):
+        vis = vis.viewer                 # a Pinocchio MeshcatVisualizer: draw on its meshcat viewer
     plan = scene_plan(mech, q, motions, singular)
     m, q0, motions, singular = plan.mechanism, plan.q0, plan.motions, plan.singular
     mobile, sing, groups, skipped, colors = set(plan.mobile), set(singular.joints), plan.groups, plan.skipped, plan.colors
@@ -320,7 +323,7 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
                 vis[f"{path}/{b.name}"].set_transform(G0[i])
                 pr.track(anim, vis, f"{path}/{b.name}", [body_placements(geom, m, x)[i] for x in g.frames])
     marker = 1.7 * bar_radius(geom) if robot is None else 0.03 * view.radius
-    _draw_labels(vis, joint_points(m, geom, q0), m.joint_names, mobile, view, 0.06 * view.radius, marker)
+    _draw_labels(vis, joint_points(m, geom, q0), m.joint_names, mobile, view, 0.07 * view.radius, marker)
     for path in paths[1:]:
         vis[path].set_property("visible", False)
     if groups:

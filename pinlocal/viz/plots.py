@@ -10,7 +10,10 @@ real half-branch and then projected onto the plane of two joint variables.
 * V^nu (dashed): the truncated Taylor system ``T_1 + ... + T_nu = 0`` of the
   engine (:class:`pinlocal.motions.TruncatedSystem`, seed eq. Vk), half-branches
   found on a small sphere, traced with the same corrector.
-* dotted: the tangent rays of the half-branches of V.
+* dotted: the tangent rays of the half-branches of V, in the colour of their
+  curve, each drawn to the first-order prediction ``s t`` at the curve's own
+  arclength ``s`` (:func:`tangent_ray`); half-branches forming one curve
+  through q0 share a colour and a legend entry, colours never repeat.
 
 The seed's fig. (double-Watt) shows the x1-x5 projection, where q0 is a cusp
 (both half-branches leave along one ray), and the x1-x2 projection (the
@@ -32,8 +35,8 @@ from ..errors import ModelError
 from ..mechanism import Mechanism
 from ..motions import (LoopClosure, TruncatedSystem, candidate_motions, half_branch_starts, trace)
 
-__all__ = ["Curve", "Section", "section_curves", "draw_section", "draw_configurations", "parse_vars",
-           "plot_command"]
+__all__ = ["Curve", "Section", "section_curves", "draw_section", "section_figure", "curve_pairs", "tangent_ray",
+           "draw_configurations", "parse_vars", "plot_command"]
 
 _COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#bcbd22"]
 
@@ -176,27 +179,90 @@ def save_figure(fig, out: str, flag: str = "", rect=None) -> str:
     return out
 
 
+def curve_pairs(curves: Sequence[Curve]) -> list[list[int]]:
+    """Half-branches of V that form one curve through q0 (one colour, one legend entry).
+
+    ``+ker k`` with ``-ker k``; otherwise two half-branches with opposite tangent rays
+    (a smooth branch) or with the same ray (a cusp); every other half-branch alone.
+    """
+    used: set[int] = set()
+    out: list[list[int]] = []
+    for i, c in enumerate(curves):
+        if i in used:
+            continue
+        mate = None
+        for j in range(i + 1, len(curves)):
+            d = curves[j]
+            if j in used or c.tangent is None or d.tangent is None:
+                continue
+            if c.label[:1] in "+-" and d.label[:1] in "+-" and c.label[1:] == d.label[1:]:
+                mate = j
+            elif not c.label[:1] in "+-" and abs(float(c.tangent @ d.tangent)) > 0.999:
+                mate = j
+            if mate is not None:
+                break
+        group = [i] if mate is None else [i, mate]
+        used.update(group)
+        out.append(group)
+    return out
+
+
+def tangent_ray(curve: Curve, variables: tuple[int, int], window: float) -> np.ndarray | None:
+    """End point (2,) of the dotted tangent ray of a traced half-branch in the plotted plane.
+
+    The first-order prediction ``x(s) = s t`` of the same half-branch, drawn up to
+    the curve's own arclength ``s`` in joint space (clipped to the window): the ray
+    and the curve agree near q0 and part where the curve bends out of its tangent.
+    None when the tangent is unknown or its projection vanishes.
+    """
+    if curve.tangent is None or len(curve.x) < 2:
+        return None
+    t = np.asarray(curve.tangent, dtype=float)[list(variables)]
+    s = float(np.sum(np.linalg.norm(np.diff(curve.x, axis=0), axis=1)))
+    end = s * t
+    top = float(np.max(np.abs(end)))
+    if top <= 1e-9 * window:
+        return None
+    return end * min(1.0, window / top)
+
+
 def draw_section(section: Section, mech: Mechanism, out: str, title: str | None = None) -> str:
-    """Draw a :class:`Section` with matplotlib (Agg) to ``out`` (.png or .svg); returns ``out``."""
+    """Draw a :class:`Section` with matplotlib (Agg) to ``out`` (.png or .svg); returns ``out``.
+
+    One colour per curve of V through q0 (:func:`curve_pairs`; colours never repeat,
+    :func:`pinlocal.viz.primitives.palette`), each half-branch with its dotted tangent
+    ray (:func:`tangent_ray`) in the same colour; V^nu dashed black.
+    """
     ext = os.path.splitext(out)[1].lower()
     if ext not in (".png", ".svg"):
         raise ModelError(f"--out {out}: expected a .png or .svg file name")
+    fig = section_figure(section, mech, title)
+    return save_figure(fig, out, "--out ")
+
+
+def section_figure(section: Section, mech: Mechanism, title: str | None = None):
+    """The matplotlib figure of :func:`draw_section` (Agg backend)."""
     import matplotlib
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+    from .primitives import hex_color, palette
 
     a, b = section.variables
     names = mech.joint_names
     fig, ax = plt.subplots(figsize=(5.6, 5.0), dpi=120)
     R = section.window
-    for k, c in enumerate(section.of_kind("V")):
-        col = _COLORS[k % len(_COLORS)]
-        ax.plot(c.x[:, a], c.x[:, b], "-", color=col, lw=2.0, label=f"V: {c.label}")
-        if c.tangent is not None:
-            t = c.tangent[[a, b]]
-            if np.linalg.norm(t) > 1e-9:
-                t = t / np.max(np.abs(t)) * R
-                ax.plot([0, t[0]], [0, t[1]], ":", color=col, lw=1.0)
+    V = section.of_kind("V")
+    pairs = curve_pairs(V)
+    for group, col in zip(pairs, map(hex_color, palette(len(pairs)))):
+        label = "V: " + " and ".join(V[i].label for i in group)
+        if len(group) == 2 and V[group[0]].label[:1] in "+-":
+            label = f"V: ±{V[group[0]].label[1:]}"
+        for k, i in enumerate(group):
+            c = V[i]
+            ax.plot(c.x[:, a], c.x[:, b], "-", color=col, lw=2.0, label=label if k == 0 else None)
+            end = tangent_ray(c, (a, b), R)
+            if end is not None:
+                ax.plot([0, end[0]], [0, end[1]], ":", color=col, lw=1.2)
     for k, c in enumerate(section.of_kind("V^nu")):
         ax.plot(c.x[:, a], c.x[:, b], "--", color="k", lw=1.0,
                 label=f"$V^{{{section.order}}}$ (truncated series)" if k == 0 else None)
@@ -207,11 +273,11 @@ def draw_section(section: Section, mech: Mechanism, out: str, title: str | None 
     ax.set_ylabel(f"$x_{{{b + 1}}}$ (joint {names[b]})")
     ax.set_aspect("equal", adjustable="box")
     ax.grid(True, lw=0.3)
-    ax.set_title(title or f"{section.mechanism_name}\nprojection near $q_0$ (dotted: tangent rays)"
+    ax.set_title(title or f"{section.mechanism_name}\nprojection near $q_0$ (dotted: tangent rays, to first order)"
                  + ("\n" + textwrap.fill(section.note, 80) if section.note else ""), fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="best")
-    return save_figure(fig, out, "--out ")
+    return fig
 
 
 def draw_configurations(mech: Mechanism, configurations: Sequence[np.ndarray], labels: Sequence[str],
