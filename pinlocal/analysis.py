@@ -35,6 +35,7 @@ import flint
 import numpy as np
 import sympy as sp
 
+from .budget import checkpoint
 from .cones import TangentCone, linear_forms_text, tangent_cone
 from .errors import UnsupportedError
 from .conditioning import Conditioning, conditioning
@@ -49,6 +50,7 @@ from .products import loop_groups, product_components, product_sequence, strata_
 from .rings import is_zero
 from .tolerances import DEFAULT_TOL, Tolerances
 from .units import Units, dimensionless
+from .validate import free_joints, one_line
 
 __all__ = ["Branch", "Analysis", "analyze", "analysis_json", "analysis_text", "analysis_html", "type_description",
            "max_rank", "screw_algebra_bound", "LocalSystem", "approximation"]
@@ -215,6 +217,7 @@ def _series_germ(mech: Mechanism, q: np.ndarray | None, order: int | None, tols:
     last_red = None
     last_err: Exception | None = None
     for K in schedule:
+        checkpoint("order", K)       # cooperative --max-seconds (pinlocal.budget)
         red = reduce(mech, K, q=q, tol=tols, previous=last_red)
         last_red = red
         try:
@@ -312,6 +315,10 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         d_max = max_rank_float(mech, tol)
     d_max = max(d_max, first.rank)
     notes: list[str] = []
+    free = free_joints(mech)
+    if free:
+        notes.append(f"joint(s) {', '.join(one_line(f) for f in free)} lie in no loop: serial joints that move "
+                     "freely, each adding one to the differential and the local DOF")
     cond = conditioning(mech, first.q, first.rank, first.exact, tol)
     if first.rank == d_max:
         # constant-rank theorem: rank J = d_max near q0 (lower semicontinuity), so V is a smooth
@@ -510,8 +517,8 @@ def analysis_text(a: Analysis) -> str:
     """Readable summary: configuration, ranks, DOFs, cone, type, branches, conditioning, flags."""
     m = a.mechanism
     at = a.label
-    out = [f"{m.name}: {m.n} joints, {m.gamma} loop(s), {'exact' if a.exact else 'floating (tol %.1e)' % a.tol}",
-           "variables: " + ", ".join(f"x{i + 1}={nm}" for i, nm in enumerate(m.joint_names)),
+    out = [f"{one_line(m.name)}: {m.n} joints, {m.gamma} loop(s), {'exact' if a.exact else 'floating (tol %.1e)' % a.tol}",
+           "variables: " + ", ".join(f"x{i + 1}={one_line(nm)}" for i, nm in enumerate(m.joint_names)),
            f"configuration {at} = (" + ", ".join(f"{v:.6g}" for v in a.configuration) + ")",
            f"closure residual: {a.closure_residual:.3g}",
            f"rank J({at}) = {a.rank}, max rank d_max = {a.max_rank} (screw-algebra bound {a.screw_algebra_bound})",

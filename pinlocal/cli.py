@@ -12,7 +12,9 @@ import os
 import sys
 from typing import Any, Callable, Sequence
 
+from .budget import time_limit
 from .errors import ModelError, PinlocalError
+from .validate import MAX_ORDER, joint_values, minor_size, one_line, validate_arguments
 
 __all__ = ["main", "build_parser", "load_model"]
 
@@ -41,10 +43,7 @@ def _parse_set(items: Sequence[str] | None) -> dict[str, str]:
 def _parse_q(text: str | None, where: str = "--at") -> list[float] | None:
     if text is None:
         return None
-    try:
-        return [float(t) for t in text.replace(" ", "").split(",") if t != ""]
-    except ValueError:
-        raise ModelError(f"{where} {text}: expected comma-separated numbers") from None
+    return joint_values(text, where)
 
 
 def load_model(args: argparse.Namespace):
@@ -151,6 +150,7 @@ def cmd_minors(args: argparse.Namespace) -> int:
     order = _positive_order(args, args.order)
     _positive_order(args, args.k, "--k")
     mech, q = load_model(args)
+    minor_size(args.k, 6 * mech.gamma, mech.n, f"{args.model}: --k")
     result = minor_differentials(mech, args.k, order, q=q, tol=args.tol)
     _emit(args, minors_json(result) if args.json else {}, lambda: minors_text(result))
     return 0
@@ -187,7 +187,9 @@ def _common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
     p.add_argument("--closures", metavar="FILE", help="loop-closure YAML for a URDF (default: robot.yaml beside it)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="parameter value (repeatable)")
     p.add_argument("--tol", type=float, default=None,
-                   help="relative tolerance of rank/zero decisions in floating mode")
+                   help="relative tolerance of rank/zero decisions in floating mode (0 < T < 1)")
+    p.add_argument("--max-seconds", type=float, default=None, metavar="S",
+                   help="stop with a clear message after S seconds of computing (default: no limit)")
     p.add_argument("--hold", metavar="inputs|A,B",
                    help="with --assemble: keep these joints (or the model's inputs) at their start values")
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S",
@@ -207,26 +209,27 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version="pinlocal 0.1.0")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
-    p = sub.add_parser("expand", help="Taylor expansion of the loop constraints (SPEC 5.1)")
+    p = sub.add_parser("expand", help="Taylor expansion of the loop constraints")
     _common(p)
-    p.add_argument("--order", type=int, required=True, help="highest degree K")
+    p.add_argument("--order", type=int, required=True, help=f"highest degree K (1..{MAX_ORDER})")
     p.add_argument("--latex", action="store_true", help="print LaTeX")
     p.add_argument("--at", metavar="Q", help="expand at joint values Q (comma separated)")
     p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
     p.set_defaults(func=cmd_expand)
 
-    p = sub.add_parser("analyze", help="local DOF, branches, singularity type (SPEC 5.2)")
+    p = sub.add_parser("analyze", help="local DOF, branches, singularity type")
     _common(p)
     _actuation_flags(p)
-    p.add_argument("--order", type=int, default=None, help="approximation order (default: automatic)")
+    p.add_argument("--order", type=int, default=None,
+                   help=f"approximation order (1..{MAX_ORDER}; default: automatic)")
     p.add_argument("--at", metavar="Q", help="analyse at joint values Q (comma separated)")
     p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
     p.set_defaults(func=cmd_analyze)
 
-    p = sub.add_parser("minors", help="differentials of the Jacobian minors (SPEC 5.3)")
+    p = sub.add_parser("minors", help="differentials of the Jacobian minors")
     _common(p)
-    p.add_argument("--k", type=int, required=True, help="minor size")
-    p.add_argument("--order", type=int, required=True, help="highest differential N")
+    p.add_argument("--k", type=int, required=True, help="minor size (1 <= K <= min(6 loops, joints))")
+    p.add_argument("--order", type=int, required=True, help=f"highest differential N (1..{MAX_ORDER})")
     p.add_argument("--at", metavar="Q", help="at joint values Q (comma separated)")
     p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
     p.set_defaults(func=cmd_minors)
@@ -249,20 +252,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="points traced along each candidate motion (default 30)")
     p.add_argument("--step", type=float, default=None, metavar="H",
                    help="distance between traced points in joint space (default 0.025)")
-    p.add_argument("--order", type=int, default=None)
-    p.add_argument("--at", metavar="Q")
-    p.add_argument("--assemble", action="store_true")
+    p.add_argument("--order", type=int, default=None, help=f"approximation order (1..{MAX_ORDER})")
+    p.add_argument("--at", metavar="Q", help="at joint values Q (comma separated)")
+    p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("plot", help="2D sections/projections of V^nu and V near q0")
     _common(p, json_flag=False)
     p.add_argument("--vars", required=True, metavar="x1,x5", help="two joint variables")
-    p.add_argument("--order", type=int, default=None)
-    p.add_argument("--out", required=True, metavar="FIG.png|svg")
+    p.add_argument("--order", type=int, default=None, help=f"approximation order (1..{MAX_ORDER})")
+    p.add_argument("--out", required=True, metavar="FIG.png|svg", help="figure file (its folder must exist)")
     p.add_argument("--window", type=float, default=None, metavar="R",
                    help="half-width of the plotted window in both variables (default 0.6)")
-    p.add_argument("--at", metavar="Q")
-    p.add_argument("--assemble", action="store_true")
+    p.add_argument("--at", metavar="Q", help="at joint values Q (comma separated)")
+    p.add_argument("--assemble", action="store_true", help="assemble a closed configuration first")
     p.set_defaults(func=cmd_plot)
     p = sub.add_parser("scan", help="find the singular configurations along a path, a grid or design parameters")
     _common(p)
@@ -290,12 +293,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not getattr(args, "func", None):
             parser.print_help(sys.stderr)
             return 2
-        return int(args.func(args) or 0)
+        validate_arguments(args)      # bad flags and unwritable outputs fail before any computing
+        label = f"{args.command} {one_line(str(getattr(args, 'model', '')))}".strip()
+        with time_limit(getattr(args, "max_seconds", None), label):
+            return int(args.func(args) or 0)
     except _UsageError as exc:
-        print(str(exc), file=sys.stderr)
+        print(one_line(str(exc)), file=sys.stderr)
         return 2
     except PinlocalError as exc:
-        print(f"pinlocal: {exc}", file=sys.stderr)
+        print(f"pinlocal: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("pinlocal: interrupted", file=sys.stderr)
@@ -305,7 +311,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - one line, never a traceback
         if os.environ.get("PINLOCAL_DEBUG"):
             raise
-        print(f"pinlocal: internal error ({type(exc).__name__}: {exc}); "
+        print(f"pinlocal: internal error ({type(exc).__name__}: {one_line(str(exc))}); "
               "rerun with PINLOCAL_DEBUG=1 for details", file=sys.stderr)
         return 1
 

@@ -38,6 +38,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .budget import checkpoint
 from .errors import ModelError
 from .mechanism import Mechanism
 from .rings import ExactRing, FloatPolyRing, NumericRing
@@ -118,6 +119,7 @@ def expand_loop(screws: Sequence[Sequence[Any]], variables: Sequence[Any], order
         return out
 
     for k in range(1, smax + 1):
+        checkpoint("screw degree", f"{k}/{smax}")      # cooperative --max-seconds; status line on a terminal
         prefix.append(prefix_sums(k - 1))
         level = []
         for i in range(m):
@@ -134,6 +136,7 @@ def expand_loop(screws: Sequence[Sequence[Any]], variables: Sequence[Any], order
     df: list = [None]
     dfinv: list = [None]
     for k in range(1, order + 1):
+        checkpoint("degree", f"{k}/{order}")
         h = prefix[k - 1][m]                      # h^(k) = sum_i x_i d^(k-1) S_i  (eq. hk)
         fk = hat_c(h, zero)
         # the products d^i f d^(k-i) f^-1, i = 1..k-1, occur in both (dkf) and (dkfinv): form them once
@@ -268,6 +271,7 @@ def expand(mechanism: Mechanism, order: int, *, q: Sequence[float] | None = None
         mech.require_closed(q)
     series = []
     for l, loop in enumerate(mech.loops):
+        checkpoint("loop", f"{l + 1}/{mech.gamma}")
         consts = loop_constants(mech, l, ring, q)
         s = expand_loop(consts, ring.variables(loop.joints), order, ring.zero(loop.joints),
                         screw_order=screw_order)

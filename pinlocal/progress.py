@@ -13,6 +13,8 @@ import sys
 import time
 from typing import Iterable, Iterator, TextIO, TypeVar
 
+from .budget import checkpoint
+
 __all__ = ["progress"]
 
 T = TypeVar("T")
@@ -66,7 +68,9 @@ def progress(iterable: Iterable[T], total: int | None = None, desc: str = "",
         except TypeError:
             total = None
     if not _enabled(stream):
-        yield from iterable
+        for i, item in enumerate(iterable):
+            checkpoint(desc or "item", i + 1)      # cooperative --max-seconds (pinlocal.budget)
+            yield item
         return
     start = last = time.monotonic()
     done = 0
@@ -74,6 +78,7 @@ def progress(iterable: Iterable[T], total: int | None = None, desc: str = "",
     stream.flush()
     try:
         for item in iterable:
+            checkpoint(desc or "item", done + 1)
             yield item
             done += 1
             now = time.monotonic()

@@ -7,7 +7,8 @@ import importlib
 import pytest
 
 MODULES = ["pinlocal.screws", "pinlocal.expansion", "pinlocal.expr", "pinlocal.mechanism", "pinlocal.reference",
-           "pinlocal.linalg", "pinlocal.tolerances", "pinlocal.scan_api"]
+           "pinlocal.linalg", "pinlocal.tolerances", "pinlocal.scan_api",
+           "pinlocal.validate", "pinlocal.budget"]
 
 
 @pytest.mark.parametrize("name", MODULES)
