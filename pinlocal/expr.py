@@ -15,6 +15,7 @@ from typing import Mapping
 import sympy as sp
 
 from .errors import ModelError
+from .validate import MAX_MAGNITUDE
 
 __all__ = ["parse_number", "is_exact", "MAX_EXPRESSION_LENGTH"]
 
@@ -48,7 +49,7 @@ def _convert(node: ast.AST, symbols: Mapping[str, sp.Symbol], where: str) -> sp.
             return sp.expand(a * b)
         if not b.is_number:
             raise ModelError(f"{where}: division by a parameter is not supported (screws must be polynomial in the parameters)")
-        if b == 0:
+        if b.is_zero:        # also a floating 0.0, which sympy >= 1.13 does not call equal to 0
             raise ModelError(f"{where}: division by zero")
         return sp.expand(a / b)
     raise ModelError(f"{where}: not an arithmetic expression of numbers and parameters")
@@ -77,13 +78,13 @@ def parse_number(value: object, symbols: Mapping[str, sp.Symbol], where: str) ->
     if isinstance(value, bool):
         raise ModelError(f"{where}: expected a number, got a boolean")
     if isinstance(value, int):
-        return sp.Integer(value)
+        return _bounded(sp.Integer(value), where)
     if isinstance(value, float):
         if value != value or value in (float("inf"), float("-inf")):
             raise ModelError(f"{where}: not a finite number")
-        return sp.Float(value)
+        return _bounded(sp.Float(value), where)
     if isinstance(value, Fraction):
-        return sp.Rational(value.numerator, value.denominator)
+        return _bounded(sp.Rational(value.numerator, value.denominator), where)
     if isinstance(value, str):
         text = value.strip()
         if not text or len(text) > MAX_EXPRESSION_LENGTH:
@@ -92,8 +93,18 @@ def parse_number(value: object, symbols: Mapping[str, sp.Symbol], where: str) ->
             tree = ast.parse(text, mode="eval")
         except SyntaxError:
             raise ModelError(f"{where}: cannot parse '{text}' as arithmetic") from None
-        return _convert(tree, symbols, where)
+        return _bounded(_convert(tree, symbols, where), where)
     raise ModelError(f"{where}: expected a number or an arithmetic string, got {type(value).__name__}")
+
+
+def _bounded(expr: sp.Expr, where: str) -> sp.Expr:
+    """``expr`` unless one of its numbers exceeds :data:`pinlocal.validate.MAX_MAGNITUDE` in magnitude."""
+    for a in ([expr] if expr.is_Number else expr.atoms(sp.Number)):
+        if not a.is_finite or abs(a) > MAX_MAGNITUDE:
+            shown = f"{float(a):g}" if abs(a) < 1e300 else "a number beyond 1e300"
+            raise ModelError(f"{where}: {shown} is larger in magnitude than "
+                             f"{MAX_MAGNITUDE:g} (rescale the model: answers do not depend on the unit of length)")
+    return expr
 
 
 def is_exact(expr: sp.Expr) -> bool:

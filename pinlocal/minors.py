@@ -69,6 +69,7 @@ from .rings import FPoly
 from .rings.ops import PolyOps
 from .screws import lie_closure
 from .tolerances import DEFAULT_TOL
+from .validate import one_line
 
 __all__ = ["JacobianSeries", "jacobian_series", "Structure", "structure", "MinorsResult", "Minor",
            "minor_differentials", "minors_json", "minors_text", "compositions", "seed_minor_count",
@@ -721,8 +722,8 @@ def minor_sympy(result: MinorsResult, p: Any, nu: int) -> sp.Expr:
 def minors_text(result: MinorsResult) -> str:
     """The non-zero differentials per degree, each labelled by its rows and columns."""
     mech = result.series.mechanism
-    names = mech.joint_names
-    lines = [f"{mech.name}: {result.k}-minors of J ({6 * mech.gamma} x {mech.n}), "
+    names = [one_line(nm) for nm in mech.joint_names]
+    lines = [f"{one_line(mech.name)}: {result.k}-minors of J ({6 * mech.gamma} x {mech.n}), "
              f"{'exact' if result.exact else f'floating, tol {result.tol:g}'}",
              f"seed's count C({6 * mech.gamma},{result.k}) C({mech.n},{result.k}) = {result.seed_count}; "
              f"structurally non-zero, formed: {result.formed}"]
@@ -730,7 +731,7 @@ def minors_text(result: MinorsResult) -> str:
         nz = result.nonzero(nu)
         lines.append(f"\nd^{nu} m: {len(nz)} non-zero")
         for m in nz:
-            rows = ",".join(f"{mech.loops[r // 6].name}.{_ROW_NAMES[r % 6]}" for r in m.rows)
+            rows = ",".join(f"{one_line(mech.loops[r // 6].name)}.{_ROW_NAMES[r % 6]}" for r in m.rows)
             cols = ",".join(names[c] for c in m.cols)
             expr = minor_sympy(result, m.differentials[nu], nu)
             lines.append(f"  rows {rows} | joints {cols}:  {sp.factor(expr) if result.exact else expr}")

@@ -12,6 +12,7 @@ from typing import Any, Sequence
 import sympy as sp
 
 from .expansion import Expansion
+from .validate import one_line
 
 __all__ = ["poly_terms_json", "poly_to_sympy", "expansion_json", "expansion_text", "expansion_latex",
            "format_coefficient"]
@@ -90,12 +91,12 @@ def _matrix_sympy(expansion: Expansion, l: int, k: int, tol: float) -> sp.Matrix
 def expansion_text(expansion: Expansion, tol: float = 0.0) -> str:
     """Partial sums ``T_1``, ``T_1 + T_2``, ... per loop, like the seed's display (df4bar)."""
     mech = expansion.mechanism
-    out = [f"{mech.name}: {mech.n} joints, {mech.gamma} loop(s), "
+    out = [f"{one_line(mech.name)}: {mech.n} joints, {mech.gamma} loop(s), "
            f"{'exact' if expansion.exact else 'floating'} coefficients"]
-    out.append("variables: " + ", ".join(f"x{i + 1}={name}" for i, name in enumerate(mech.joint_names)))
+    out.append("variables: " + ", ".join(f"x{i + 1}={one_line(name)}" for i, name in enumerate(mech.joint_names)))
     for l, loop in enumerate(mech.loops):
-        names = " ".join(("-" if s < 0 else "") + mech.joints[j].name for j, s in zip(loop.joints, loop.signs))
-        out.append(f"\nloop {loop.name} ({names})")
+        names = " ".join(("-" if s < 0 else "") + one_line(mech.joints[j].name) for j, s in zip(loop.joints, loop.signs))
+        out.append(f"\nloop {one_line(loop.name)} ({names})")
         for k in range(1, expansion.order + 1):
             lhs = " + ".join(["d f"] + [f"1/{sp.factorial(i)} d^{i} f" for i in range(2, k + 1)])
             out.append(f"  {lhs} =")

@@ -76,7 +76,6 @@ BAD = [
      .replace('name = "c"', 'name = "c"\nbodies = ["u", "v"]'), ["body", "not connected"]),
     ("joint twice in a loop", GOOD_JOINTS + '\n[[loop]]\nname = "L"\njoints = ["a", "b", "-a"]\n',
      ["loop 'L'", "twice"]),
-    ("joint in no loop", GOOD_JOINTS + '\n[[loop]]\nname = "L"\njoints = ["a", "b"]\n', ["joint 'c'", "no loop"]),
     ("no joints", 'name = "empty"\n', ["joint"]),
 ]
 

@@ -17,6 +17,7 @@ import os
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
+from ..validate import nonzero_axis, one_line, xml_numbers
 from .pinocchio import _pin, from_pinocchio
 from .urdf import _quiet_stderr, _xml_root
 
@@ -37,11 +38,20 @@ def _precheck(path: str) -> list[str]:
     for j in root.iter("joint"):
         if j.get("type") == "free":
             raise ModelError(f"{path}: joint '{j.get('name', '')}' has unsupported type floating (type=\"free\")")
+    for el in root.iter():
+        for attr in ("pos", "quat", "axis", "euler", "axisangle", "anchor", "relpose", "xyaxes", "zaxis"):
+            if el.get(attr) is not None:
+                xml_numbers(el.get(attr), None, f"{path}: <{el.tag} '{one_line(el.get('name', ''))}'> {attr}")
+    for j in root.iter("joint"):
+        if j.get("axis") is not None and j.get("type", "hinge") in ("hinge", "slide"):
+            nonzero_axis(xml_numbers(j.get("axis"), 3, ""), f"{path}: joint '{one_line(j.get('name', ''))}' axis")
     names = []
     for eq in root.findall("equality"):
         for i, c in enumerate(eq):
             if c.tag in ("connect", "weld"):
                 names.append(c.get("name") or f"{c.tag}{len(names) + 1}")
+    if not names:
+        raise ModelError(f"{path}: no <connect> or <weld> in <equality>: a model needs at least one loop closure")
     return names
 
 

@@ -49,6 +49,7 @@ import sympy as sp
 from ..errors import ModelError, UnsupportedError
 from ..mechanism import Joint, Loop, Mechanism
 from ..screws import Ad, exp_screw, from_pinocchio as _swap, inverse_transform
+from ..validate import check_numbers, one_line
 
 __all__ = ["Closure", "JointMap", "RobotModel", "ChainModel", "from_pinocchio", "pinocchio_model",
            "build_pinocchio_model", "world_screws", "CheckResult", "check", "check_command"]
@@ -460,6 +461,8 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
         loops.append(Loop(lname, tuple(i for i, _ in seq), tuple(s for _, s in seq),
                           tuple(tuple(float(x) for x in row) for row in C)))
 
+    for j, y in zip(joints, raw):        # a nan/huge placement of a pin.Model built in Python
+        check_numbers(y, f"{where}: joint '{one_line(j.name)}' screw")
     scale = max([1.0] + [float(np.max(np.abs(y))) for y in raw])
     snapped = [np.where(np.abs(y) < _SNAP * scale, 0.0, y) for y in raw]
     if exact is None:
@@ -723,10 +726,10 @@ class CheckResult:
 
     def text(self) -> str:
         status = "OK" if self.ok else "FAILED"
-        return (f"{self.model}: {self.samples} configurations ({self.mode}), max screw deviation "
+        return (f"{one_line(self.model)}: {self.samples} configurations ({self.mode}), max screw deviation "
                 f"{self.screw_deviation:.3g}, max loop residual deviation {self.residual_deviation:.3g} "
                 f"(tolerance {self.tol:g} x scale {self.scale:.3g}): {status}"
-                + (f"; worst at {self.worst}" if self.worst and not self.ok else ""))
+                + (f"; worst at {one_line(self.worst)}" if self.worst and not self.ok else ""))
 
 
 def _random_configurations(mech: Mechanism, samples: int, seed: int, scale: float) -> list[np.ndarray]:

@@ -17,7 +17,7 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
 from ..errors import ModelError
-from ..expr import parse_number
+from ..expr import is_exact, parse_number
 from ..mechanism import JOINT_TYPES, Joint, Loop, Mechanism, fundamental_cycles
 from ..screws import helical_screw, prismatic_screw, revolute_screw
 
@@ -57,15 +57,76 @@ def _vector(raw: Any, symbols: dict, where: str, size: int = 3) -> list[sp.Expr]
     return [parse_number(v, symbols, f"{where}[{i}]") for i, v in enumerate(raw)]
 
 
-def _check_unit(axis: list[sp.Expr], where: str) -> None:
+AXIS_UNIT_TOL = 1e-6
+"""Floating axes with ``| |e| - 1 | <= AXIS_UNIT_TOL`` are normalised; beyond it they are refused."""
+
+
+def _unit_scale(axis: list[sp.Expr], where: str) -> sp.Expr:
+    """The factor ``1 / |axis|`` that makes ``axis`` a unit vector (1 for exact unit axes).
+
+    Exact (integer / rational) axes must be exactly unit: a square root cannot be
+    represented exactly.  Floating axes within :data:`AXIS_UNIT_TOL` of unit
+    length are normalised (rounded decimals such as ``0.70710678``); beyond it
+    they are refused as a probable mistake.
+    """
     norm2 = sp.expand(sum(a * a for a in axis))
     if norm2.free_symbols:
         raise ModelError(f"{where}: axis must be numeric (parameters are allowed in points and screws only)")
-    if norm2 == 0:
+    if norm2.is_zero or float(norm2) < 1e-300:
         raise ModelError(f"{where}: zero axis")
-    if abs(float(norm2) - 1.0) > 1e-12 or (norm2.is_Rational and norm2 != 1):
-        raise ModelError(f"{where}: axis is not a unit vector (|axis|^2 = {norm2}); "
-                         "exact input cannot be normalised exactly")
+    if all(is_exact(a) for a in axis):
+        if norm2 != 1:
+            raise ModelError(f"{where}: axis is not a unit vector (|axis|^2 = {norm2}); "
+                             "exact input cannot be normalised exactly (write it in decimals to have it normalised)")
+        return sp.Integer(1)
+    norm = float(norm2) ** 0.5
+    if abs(norm - 1.0) > AXIS_UNIT_TOL:
+        raise ModelError(f"{where}: axis is not a unit vector (|axis| = {norm:.9g}); floating axes are "
+                         f"normalised only within {AXIS_UNIT_TOL:g} of unit length")
+    return sp.Float(1.0 / norm)
+
+
+def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str) -> list[sp.Expr]:
+    """The reference screw of one ``[[joint]]`` table (``screw`` or ``axis``/``point``/``pitch``), unit-normalised."""
+    if "screw" in jr:
+        if "axis" in jr or "point" in jr or "pitch" in jr:
+            raise ModelError(f"{where}: give either screw or axis/point/pitch, not both")
+        screw = _vector(jr["screw"], symbols, f"{where}.screw", 6)
+        w = screw[:3]
+        if jtype == "prismatic":
+            # is_zero, not != 0: a floating 0.0 is not equal to 0 in sympy >= 1.13
+            if not all(sp.expand(e).is_zero for e in w):
+                raise ModelError(f"{where}.screw: a prismatic screw has zero angular part")
+            scale = _unit_scale(screw[3:], f"{where}.screw")
+        else:
+            scale = _unit_scale(w, f"{where}.screw")
+        if scale != 1:
+            screw = [sp.expand(e * scale) for e in screw]
+    else:
+        if "axis" not in jr:
+            raise ModelError(f"{where}.axis: missing (or give screw)")
+        axis = _vector(jr["axis"], symbols, f"{where}.axis")
+        scale = _unit_scale(axis, f"{where}.axis")
+        if scale != 1:
+            axis = [e * scale for e in axis]
+        if jtype == "prismatic":
+            if "pitch" in jr:
+                raise ModelError(f"{where}.pitch: only helical joints have a pitch")
+            screw = prismatic_screw(axis)
+        else:
+            if "point" not in jr:
+                raise ModelError(f"{where}.point: missing")
+            point = _vector(jr["point"], symbols, f"{where}.point")
+            if jtype == "helical":
+                if "pitch" not in jr:
+                    raise ModelError(f"{where}.pitch: missing for a helical joint")
+                pitch = parse_number(jr["pitch"], symbols, f"{where}.pitch")
+                screw = helical_screw(axis, point, pitch)
+            else:
+                if "pitch" in jr:
+                    raise ModelError(f"{where}.pitch: only helical joints have a pitch")
+                screw = revolute_screw(axis, point)
+    return screw
 
 
 def _actuated(jr: dict, where: str) -> bool:
@@ -128,39 +189,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         jtype = jr.get("type", "revolute")
         if jtype not in JOINT_TYPES:
             raise ModelError(f"{where}.type: '{jtype}' is not one of {', '.join(JOINT_TYPES)}")
-        if "screw" in jr:
-            if "axis" in jr or "point" in jr or "pitch" in jr:
-                raise ModelError(f"{where}: give either screw or axis/point/pitch, not both")
-            screw = _vector(jr["screw"], symbols, f"{where}.screw", 6)
-            w = screw[:3]
-            if jtype == "prismatic":
-                if any(sp.expand(e) != 0 for e in w):
-                    raise ModelError(f"{where}.screw: a prismatic screw has zero angular part")
-                _check_unit(screw[3:], f"{where}.screw")
-            else:
-                _check_unit(w, f"{where}.screw")
-        else:
-            if "axis" not in jr:
-                raise ModelError(f"{where}.axis: missing (or give screw)")
-            axis = _vector(jr["axis"], symbols, f"{where}.axis")
-            _check_unit(axis, f"{where}.axis")
-            if jtype == "prismatic":
-                if "pitch" in jr:
-                    raise ModelError(f"{where}.pitch: only helical joints have a pitch")
-                screw = prismatic_screw(axis)
-            else:
-                if "point" not in jr:
-                    raise ModelError(f"{where}.point: missing")
-                point = _vector(jr["point"], symbols, f"{where}.point")
-                if jtype == "helical":
-                    if "pitch" not in jr:
-                        raise ModelError(f"{where}.pitch: missing for a helical joint")
-                    pitch = parse_number(jr["pitch"], symbols, f"{where}.pitch")
-                    screw = helical_screw(axis, point, pitch)
-                else:
-                    if "pitch" in jr:
-                        raise ModelError(f"{where}.pitch: only helical joints have a pitch")
-                    screw = revolute_screw(axis, point)
+        screw = _joint_screw(jr, jtype, symbols, where)
         bodies = jr.get("bodies")
         if bodies is not None:
             if (not isinstance(bodies, list) or len(bodies) != 2
@@ -217,10 +246,8 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         for k, (idx, signs) in enumerate(cycles):
             loops.append(Loop(f"L{k + 1}", idx, signs))
 
-    used = {j for lp in loops for j in lp.joints}
-    unused = [joints[j].name for j in range(len(joints)) if j not in used]
-    if unused:
-        raise ModelError(f"{source}: joint '{unused[0]}' lies in no loop")
+    # joints in no loop are serial joints, kept as free variables in every format (robots have them:
+    # hip joints above a knee four-bar); analyze names them in a note (pinlocal.validate.free_joints)
 
     return Mechanism(name=name, joints=tuple(joints), loops=tuple(loops),
                      parameters=tuple(symbols), parameter_values=values,

@@ -37,6 +37,7 @@ import numpy as np
 
 from ..errors import ModelError, UnsupportedError
 from ..mechanism import Mechanism
+from ..validate import nonzero_axis, one_line, xml_numbers
 from .pinocchio import _pin, from_pinocchio
 
 __all__ = ["load_urdf", "read_closure_yaml", "sidecar_path"]
@@ -191,6 +192,14 @@ def _precheck(path: str) -> None:
             if el is None or el.get("link") not in links:
                 raise ModelError(f"{path}: joint '{name}': {tag} link "
                                  f"'{None if el is None else el.get('link')}' is not a link of the file")
+        for tag, attr in (("origin", "xyz"), ("origin", "rpy"), ("axis", "xyz")):
+            el = j.find(tag)
+            if el is not None and el.get(attr) is not None:
+                xml_numbers(el.get(attr), 3, f"{path}: joint '{one_line(name)}' <{tag} {attr}>")
+        if jtype != "fixed":
+            el = j.find("axis")
+            if el is not None and el.get("xyz") is not None:
+                nonzero_axis(xml_numbers(el.get("xyz"), 3, ""), f"{path}: joint '{one_line(name)}' <axis xyz>")
         if j.find("mimic") is not None:
             raise UnsupportedError(f"{path}: joint '{name}' mimics joint '{j.find('mimic').get('joint')}': coupled "
                                    "joints are not independent lower pairs (remove <mimic> to treat it as one)")
@@ -221,6 +230,8 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
         raise ModelError(f"{path}: no such file")
     ypath = sidecar_path(path, os.fspath(closures) if closures is not None else None)
     spec = read_closure_yaml(ypath)
+    if not spec["closed_loop"]:
+        raise ModelError(f"{ypath}: closed_loop is empty: a model needs at least one loop closure")
     _precheck(path)
     try:
         with _quiet_stderr() as captured:
