@@ -108,12 +108,11 @@ def test_tol_outside_open_unit_interval_is_refused(capsys, tol, command):
 
 
 def test_valid_tol_leaves_an_exact_result_unchanged(capsys):
-    assert _run(["analyze", FOUR_BAR, "--json"], capsys)[0] == 0
-    out_default = capsys.readouterr()
     code, ref, _ = _run(["analyze", FOUR_BAR, "--json"], capsys)
     code2, other, _ = _run(["analyze", FOUR_BAR, "--json", "--tol", "1e-3"], capsys)
-    assert code == code2 == 0 and json.loads(ref) == json.loads(other)
-    del out_default
+    ref, other = json.loads(ref), json.loads(other)
+    ref.pop("tolerances", None), other.pop("tolerances", None)      # the reported tolerance itself differs
+    assert code == code2 == 0 and ref == other
 
 
 # ----------------------------------------------------------------- orders, minors, steps
@@ -467,7 +466,7 @@ def test_help_of_every_command_does_not_cite_the_spec():
 
 # ----------------------------------------------------------------- bounded work
 
-SLOW = ["analyze", os.path.join(MODELS, "stewart_gough.toml"), "--order", "8"]   # minutes without a limit
+SLOW = ["analyze", DOUBLE_WATT, "--order", "24"]   # minutes without a limit (the expansion alone: ~90 s)
 
 
 def _read_all(fd):
@@ -491,7 +490,7 @@ def test_max_seconds_stops_a_long_run_with_one_clear_line():
     assert r.returncode == 2 and r.stdout == ""
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr             # not a terminal: no progress output at all
-    assert "--max-seconds 2 exceeded" in lines[0] and "stewart_gough.toml" in lines[0] and "order 8" in lines[0]
+    assert "--max-seconds 2 exceeded" in lines[0] and "double_watt.toml" in lines[0] and "order 24" in lines[0]
     assert elapsed < 120                          # cooperative stop, not the minutes of the full order
 
 
@@ -509,7 +508,7 @@ def test_progress_is_shown_on_a_terminal_only():
         if slave is not None:
             os.close(slave)
     assert p.returncode == 2
-    assert "\r" in err and "order 8" in err and "s / 3s" in err      # the status line was drawn
+    assert "\r" in err and "order 24" in err and "s / 3s" in err      # the status line was drawn
     assert "exceeded" in err.strip().splitlines()[-1]
 
 
