@@ -14,7 +14,7 @@ from typing import Any, Callable, Sequence
 
 from .budget import time_limit
 from .errors import ModelError, PinlocalError
-from .validate import MAX_ORDER, joint_values, minor_size, one_line, validate_arguments
+from .validate import MAX_ORDER, joint_values, minor_scale, minor_size, one_line, validate_arguments
 
 __all__ = ["main", "build_parser", "load_model"]
 
@@ -151,6 +151,8 @@ def cmd_minors(args: argparse.Namespace) -> int:
     _positive_order(args, args.k, "--k")
     mech, q = load_model(args)
     minor_size(args.k, 6 * mech.gamma, mech.n, f"{args.model}: --k")
+    size = max((abs(float(v)) for v in mech.screw_array().ravel()), default=0.0)
+    minor_scale(args.k, size, mech.exact, f"{args.model}: --k")
     result = minor_differentials(mech, args.k, order, q=q, tol=args.tol)
     _emit(args, minors_json(result) if args.json else {}, lambda: minors_text(result))
     return 0

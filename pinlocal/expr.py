@@ -101,9 +101,9 @@ def _bounded(expr: sp.Expr, where: str) -> sp.Expr:
     """``expr`` unless one of its numbers exceeds :data:`pinlocal.validate.MAX_MAGNITUDE` in magnitude."""
     for a in ([expr] if expr.is_Number else expr.atoms(sp.Number)):
         if not a.is_finite or abs(a) > MAX_MAGNITUDE:
-            shown = f"{float(a):g}" if abs(a) < 1e300 else "a number beyond 1e300"
+            shown = f"{float(a):g}" if abs(a) < 1e308 else "a number beyond 1e308"
             raise ModelError(f"{where}: {shown} is larger in magnitude than "
-                             f"{MAX_MAGNITUDE:g} (rescale the model: answers do not depend on the unit of length)")
+                             f"{MAX_MAGNITUDE:g} (rescale: answers do not depend on the unit of length)")
     return expr
 
 

@@ -11,11 +11,13 @@ Documented limits (also in the README and ``--help``):
   ``minors``, ``plot`` and ``show``.  The automatic schedule of ``analyze``
   stops at 16; the number of monomials grows like ``C(n + K, K)``, so orders
   above 32 are out of reach for every linkage worth a local analysis.
-* :data:`MAX_MAGNITUDE` = 1e12: the largest absolute value of a model number
-  (coordinate, screw entry, parameter) and of a joint value (``--at``).  Beyond
-  it squares and products of the numbers lose all precision (or overflow at
-  1e308) and the answer would be noise; rescale the model (answers do not depend
-  on the unit of length).
+* :data:`MAX_MAGNITUDE` = 1e300: the largest absolute value of a model number
+  (coordinate, screw entry, parameter) and of a joint value (``--at``), so that
+  every number converts to a double with headroom for the sums of the
+  numerical steps (the analysis itself is made dimensionless first: a model
+  drawn at 1e150 gets the answer of the same model drawn at 1).  Floating
+  ``minors --k K`` needs ``size^K`` below it too (a K-minor scales like the
+  K-th power of the model's size): rescale the model.
 * ``--tol``: ``0 < tol < 1`` and finite.
 """
 from __future__ import annotations
@@ -27,11 +29,11 @@ from typing import Any, Sequence
 from .errors import ModelError
 
 __all__ = ["MAX_ORDER", "MAX_MAGNITUDE", "finite_number", "joint_values", "tolerance", "order",
-           "check_output_path", "validate_arguments", "minor_size", "one_line", "free_joints",
+           "check_output_path", "validate_arguments", "minor_size", "minor_scale", "one_line", "free_joints",
            "check_numbers", "xml_numbers", "nonzero_axis"]
 
 MAX_ORDER = 32
-MAX_MAGNITUDE = 1e12
+MAX_MAGNITUDE = 1e300
 
 
 def one_line(text: str) -> str:
@@ -78,7 +80,7 @@ def finite_number(value: float, where: str, limit: float = MAX_MAGNITUDE) -> flo
         raise ModelError(f"{where}: {v} is not a finite number")
     if abs(v) > limit:
         raise ModelError(f"{where}: {v:g} is larger in magnitude than {limit:g} "
-                         "(rescale the model: answers do not depend on the unit of length)")
+                         "(rescale: answers do not depend on the unit of length)")
     return v
 
 
@@ -155,6 +157,24 @@ def minor_size(k: int, rows: int, cols: int, where: str = "--k") -> int:
     if not 1 <= k <= bound:
         raise ModelError(f"{where} {k}: a {rows} x {cols} Jacobian has no {k}-minors (1 <= k <= {bound})")
     return k
+
+
+def minor_scale(k: int, size: float, exact: bool, where: str = "--k") -> None:
+    """Refuse floating ``k``-minors that overflow: a k-minor of a model of size ``size`` scales like ``size^k``.
+
+    Examples
+    --------
+    >>> minor_scale(3, 1e150, exact=True)       # exact arithmetic does not overflow
+    >>> minor_scale(3, 1e150, exact=False)
+    Traceback (most recent call last):
+    ...
+    pinlocal.errors.ModelError: --k 3: the 3-minors of a floating model with numbers up to 1e+150 exceed 1e+300 (they scale like size^3); rescale the model or write it in integers
+    """
+    if exact or size <= 1.0:
+        return
+    if k * math.log10(size) > math.log10(MAX_MAGNITUDE):
+        raise ModelError(f"{where} {k}: the {k}-minors of a floating model with numbers up to {size:g} exceed "
+                         f"{MAX_MAGNITUDE:g} (they scale like size^{k}); rescale the model or write it in integers")
 
 
 def check_output_path(path: str, field: str) -> str:

@@ -48,7 +48,7 @@ def _one_line(code, out, err, *needles):
 # ----------------------------------------------------------------- --at, model numbers
 
 @pytest.mark.parametrize("command", [["analyze"], ["expand", "--order", "2"], ["minors", "--k", "2", "--order", "1"]])
-@pytest.mark.parametrize("at", ["nan,0,0,0", "inf,0,0,0", "0,-inf,0,0", "1e308,0,0,0", "-1e13,0,0,0"])
+@pytest.mark.parametrize("at", ["nan,0,0,0", "inf,0,0,0", "0,-inf,0,0", "1e308,0,0,0", "-1e301,0,0,0"])
 def test_at_must_be_finite_and_bounded(capsys, command, at):
     code, out, err = _run([command[0], GENERIC, f"--at={at}"] + command[1:], capsys)
     _one_line(code, out, err, "generic_four_bar.toml", "--at", "value")
@@ -81,8 +81,8 @@ def _toml(tmp_path, pb="[1, 2, 0]", ac="[0, 0, 1]", name="m.toml"):
 
 @pytest.mark.parametrize("pb, needle", [
     ("[nan, 2, 0]", "finite"), ("[inf, 2, 0]", "finite"), ("[-inf, 2, 0]", "finite"),
-    ("[1e308, 2, 0]", "1e+12"), ('["1e308", 2, 0]', "1e+12"), ('["1e200*1e200", 2, 0]', "1e+12"),
-    ("[100000000000000000000000, 2, 0]", "1e+12"),
+    ("[1e308, 2, 0]", "1e+300"), ('["1e308", 2, 0]', "1e+300"), ('["1e200*1e200", 2, 0]', "1e+300"),
+    ("[1" + "0" * 301 + ", 2, 0]", "1e+300"),
     ('["-1/0.0", 2, 0]', "division by zero"), ('["1/(0.5-0.5)", 2, 0]', "division by zero"),
 ])
 def test_model_numbers_finite_bounded(tmp_path, capsys, pb, needle):
@@ -93,9 +93,26 @@ def test_model_numbers_finite_bounded(tmp_path, capsys, pb, needle):
 
 
 def test_largest_allowed_coordinate_is_accepted(tmp_path):
-    """The bound is on magnitude, not on the unit: 1e12 itself loads."""
-    m = pinlocal.load(_toml(tmp_path, pb="[1e12, 0, 0]"))
-    assert m.screw_array()[1, 4] == pytest.approx(-1e12)
+    """The bound is on magnitude, not on the unit: 1e300 itself loads."""
+    m = pinlocal.load(_toml(tmp_path, pb="[1e300, 0, 0]"))
+    assert m.screw_array()[1, 4] == pytest.approx(-1e300)
+
+
+@pytest.mark.parametrize("scale", ["1e150", "4e299"])
+def test_huge_models_analyse_like_the_unit_model_or_are_refused(tmp_path, capsys, scale):
+    """A flat triangle drawn at 1e150 / 4e299: every command answers (as at scale 1) or refuses in one line."""
+    text = open(os.path.join(MODELS, "flat_triangle.toml"), encoding="utf-8").read()
+    p = tmp_path / "tri.toml"
+    p.write_text(text.replace("point = [1, 0, 0]", f"point = [{scale}, 0, 0]")
+                 .replace("point = [2, 0, 0]", f"point = [{2 * float(scale)!r}, 0, 0]"))
+    code, out, err = _run(["analyze", str(p), "--json"], capsys)
+    assert code == 0 and json.loads(out)["type"] == "isolated", err
+    for argv in (["expand", str(p), "--order", "2"], ["check", str(p)], ["minors", str(p), "--k", "2", "--order", "1"],
+                 ["minors", str(p), "--k", "3", "--order", "1"]):
+        code, out, err = _run(argv, capsys)
+        assert code in (0, 2) and "Traceback" not in err and "Warning" not in err and "internal" not in err, (argv, err)
+        if code == 2:
+            _one_line(code, out, err, "tri.toml", "--k")
 
 
 # ----------------------------------------------------------------- --tol
@@ -255,7 +272,7 @@ def test_good_urdf_passes(tmp_path, capsys):
 @pytest.mark.parametrize("kw, needles", [
     (dict(ax1="0 0 0"), ["joint 'j1'", "axis", "zero axis"]),
     (dict(ax1="nan 0 1"), ["joint 'j1'", "axis", "finite"]),
-    (dict(o1="1e308 0 0"), ["joint 'j1'", "origin", "1e+12"]),
+    (dict(o1="1e308 0 0"), ["joint 'j1'", "origin", "1e+300"]),
     (dict(ax1="0 0"), ["joint 'j1'", "axis", "3 numbers"]),
     (dict(closures="[]"), ["robot.yaml", "closed_loop", "at least one loop"]),
 ])
@@ -311,7 +328,7 @@ def test_good_mjcf_passes(tmp_path, capsys):
 @pytest.mark.parametrize("kw, needles", [
     (dict(axis="0 0 0"), ["joint '1'", "axis", "zero axis"]),
     (dict(pos="nan 0 0"), ["l2", "pos", "finite"]),
-    (dict(pos="1e308 0 0"), ["l2", "pos", "1e+12"]),
+    (dict(pos="1e308 0 0"), ["l2", "pos", "1e+300"]),
     (dict(equality=""), ["<connect> or <weld>", "at least one loop"]),
 ])
 def test_bad_mjcf(tmp_path, capsys, kw, needles):
