@@ -372,7 +372,8 @@ class Actuation:
     ``at`` and ``generic`` are the :class:`FirstOrder` dimensions at q0 and at nearby points of V;
     ``locked`` / ``welded`` the higher-order analyses with inputs locked / outputs welded;
     ``type2_motion`` (n, e) the passive first-order motions at q0 beyond the generic ones (joint
-    rates, orthonormal), ``idle_motions`` a sparse basis (n, k) of the generic passive (idle) motions
+    rates), ``margins`` the relative distances ``(type II, type I)`` of :func:`margins` (0 at the
+    singularity), ``idle_motions`` a sparse basis (n, k) of the generic passive (idle) motions
     with the joint names each one moves; ``samples`` the number of nearby points used.
     """
 
@@ -392,6 +393,7 @@ class Actuation:
     idle_joints: list
     tol: float
     notes: list
+    margins: tuple = (None, None)
 
     @property
     def type_I(self) -> bool | None:
@@ -434,6 +436,25 @@ def _passive_basis(mech: Mechanism, q, inputs: Sequence[int], outputs: Sequence[
     if with_outputs and outputs:
         blocks.append(_dimensionless(mech, output_jacobian(mech, outputs, q), L))
     return _rates(mech, kernel_basis(np.vstack(blocks), tol), L)
+
+
+def margins(mech: Mechanism, q, inputs: Sequence[int], outputs: Sequence[Output], generic: FirstOrder
+            ) -> tuple[float | None, float | None]:
+    """Distances to a type II / type I singularity at ``q``: ``sigma_k / sigma_1`` of the dimensionless
+    ``[J; E]`` (``[J; O]``) with ``k = n - generic kernel dimension`` (the smallest generically non-zero one);
+    0 at the singularity.  ``None`` when undefined (no outputs, or nothing to lose)."""
+    from .linalg import singular_values
+    L = _length_scale(mech)
+    J = _dimensionless(mech, mech.jacobian(q), L)
+
+    def ratio(M: np.ndarray, kdim: int | None) -> float | None:
+        k = mech.n - kdim if kdim is not None else 0
+        s = singular_values(M)
+        return float(s[k - 1] / s[0]) if k >= 1 and s.size >= k and s[0] > 0 else None
+    m2 = ratio(np.vstack([J, _selector(mech.n, inputs)]), generic.passive)
+    m1 = (ratio(np.vstack([J, _dimensionless(mech, output_jacobian(mech, outputs, q), L)]), generic.welded)
+          if outputs else None)
+    return m2, m1
 
 
 def _rates(mech: Mechanism, B: np.ndarray, L: float) -> np.ndarray:
@@ -538,6 +559,7 @@ def actuation_analysis(a: Analysis, inputs: Sequence[str] | None = None, outputs
     idle = _sparse_basis(B_gen, tol)
     idle_joints = [[mech.joints[j].name for j in np.nonzero(idle[:, k])[0]] for k in range(idle.shape[1])]
     type2 = _extra(B_at, B_gen) if at.passive > gen.passive else np.zeros((mech.n, 0))
+    margin = margins(mech, q, idx, outs, gen)
     type1 = np.zeros((mech.n, 0))
     if outs and at.inverse_defect > gen_inverse:
         type1 = _welded_extra(mech, q, ref, outs, tol)
@@ -553,7 +575,7 @@ def actuation_analysis(a: Analysis, inputs: Sequence[str] | None = None, outputs
         locked = LockedAnalysis(at.passive, "not computed", None, max(at.passive - gen.passive, 0), None, gen.passive)
         welded = None
     return Actuation(mech, q, names, tuple(o.name for o in outs), at, gen, gen_inverse, len(pts), locked, welded,
-                     type2, type1, idle, idle_joints, tol, notes)
+                     type2, type1, idle, idle_joints, tol, notes, margin)
 
 
 def _weld_and_lock(mech: Mechanism, q, outs: Sequence[Output], sl: Sequence[int]) -> Mechanism:
@@ -734,6 +756,11 @@ def actuation_text(act: Actuation) -> str:
                  f"passive DOF {at.passive} (generic {gen.passive}); idle DOF "
                  f"{gen.idle if act.outputs else '-'} (at q0 {at.idle if act.outputs else '-'}); "
                  f"generic values from {act.samples} nearby configurations of V (tol {act.tol:.1e})")
+    m2, m1 = act.margins
+    if m2 is not None or m1 is not None:
+        lines.append("  distance to a singularity (sigma_k / sigma_1 of the dimensionless velocity equations, 0 there): "
+                     + ", ".join(t for t in (None if m2 is None else f"type II {m2:.3g}",
+                                             None if m1 is None else f"type I {m1:.3g}") if t))
     lk = act.locked
     if lk.type not in ("not computed",):
         lines.append(f"  inputs locked: local DOF {lk.local_dof}, type {lk.type}, rigidity order "

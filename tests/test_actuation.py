@@ -391,3 +391,64 @@ def test_yaml_outputs_key(tmp_path):
                                       "outputs: ['nope']\n")
     with pytest.raises(pinlocal.ModelError, match="outputs 'nope'"):
         pinlocal.load(str(tmp_path / "fb.urdf"))
+
+
+# ----------------------------------------------------------------------------- units, robots without inputs
+
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 250.0])
+@pytest.mark.parametrize("case", ["type_II", "both", "finite_II"])
+def test_answers_do_not_depend_on_the_unit_of_length(case, scale):
+    """The same 5-bar drawn in floats at another scale: the same actuation document (floating mode)."""
+    pts = [(x * scale, y * scale) for x, y in FIVE_BARS[case]]
+    m = five_bar(*[tuple(float(v) for v in p) for p in pts])
+    ref = analyze(five_bar(*FIVE_BARS[case]), outputs=["distal1"]).actuation.json()
+    a = analyze(m, outputs=["distal1"])
+    assert not a.exact and a.actuation.json() == ref
+
+
+def test_margin_vanishes_at_the_singularity_only():
+    gen = analyze(five_bar(*FIVE_BARS["generic"]), outputs=["distal1"]).actuation.margins
+    t2 = analyze(five_bar(*FIVE_BARS["type_II"]), outputs=["distal1"]).actuation.margins
+    t1 = analyze(five_bar(*FIVE_BARS["type_I"]), outputs=["distal1"]).actuation.margins
+    assert min(gen) > 1e-2 and t2[0] < 1e-12 < t2[1] and t1[1] < 1e-12 < t1[0]
+
+
+def test_robot_without_name_mot_unchanged_and_mjcf_body_outputs():
+    pytest.importorskip("pinocchio")
+    from pinlocal.analysis import analysis_json, analyze as core
+    m = pinlocal.load(pinlocal.model_path("bennett_mjcf.xml"))
+    assert m.actuated == ()
+    a = analyze(m)
+    assert a.actuation is None and analysis_json(a) == analysis_json(core(m))
+    act = analyze(m, inputs=["1"], outputs=["l2"]).actuation        # MJCF body names
+    assert (act.at.input_mobility, act.at.output_mobility, act.type_I, act.type_II) == (1, 1, False, False)
+
+
+# ----------------------------------------------------------------------------- property: aligned distal links
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_pt = st.tuples(st.integers(-4, 4), st.integers(-4, 4))
+
+
+def _cross(o, a, b):
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+@settings(max_examples=15, deadline=None)
+@given(O1=_pt, O2=_pt, A1=_pt, A2=_pt, t=st.sampled_from([F(1, 3), F(1, 2), F(3, 4), F(2), F(-1, 2), F(5, 2)]))
+def test_aligned_distal_links_are_shaky_type_II(O1, O2, A1, A2, t):
+    """P = A1 + t (A2 - A1) (t not 0, 1): the two circles about the locked elbows touch at P only
+    (tangent, different curvatures), so the tip moves to first order and is blocked at second order."""
+    from hypothesis import assume
+    assume(A1 != A2 and _cross(A1, A2, O1) != 0 and _cross(A1, A2, O2) != 0 and O1 != O2)
+    P = (A1[0] + t * (A2[0] - A1[0]), A1[1] + t * (A2[1] - A1[1]))
+    m = mechanism_from_dict(_fix({"name": "5-bar", "joint": [
+        {"name": nm, "axis": [0, 0, 1], "point": [p[0], p[1], 0], "bodies": list(b),
+         **({"actuated": True} if nm.startswith("base") else {})}
+        for nm, p, b in zip(["base1", "elbow1", "tip", "elbow2", "base2"], (O1, A1, P, A2, O2),
+                            [("ground", "crank1"), ("crank1", "distal1"), ("distal1", "distal2"),
+                             ("distal2", "crank2"), ("ground", "crank2")])]}))
+    act = analyze(m).actuation
+    assert act.type_II and act.at.passive == 1 and act.generic.passive == 0
+    assert act.locked.finite is False and act.locked.rigidity_order == 2
