@@ -152,3 +152,20 @@ def test_path_csv_and_its_errors(tmp_path, capsys):
         assert main(["scan", pinlocal.model_path("slider_crank"), "--path", str(bad)]) == 2
         err = capsys.readouterr().err
         assert str(bad) in err and needle in err
+
+
+def test_plot_and_html_page(change_point, tmp_path, capsys):
+    png, page = tmp_path / "s.png", tmp_path / "s.html"
+    argv = ["scan", pinlocal.model_path("change_point_four_bar"), "--sweep", "A=0:6.283185307179586:21",
+            "--branch", "1,1", "--plot", str(png), "--html", str(page)]
+    assert main(argv) == 0
+    capsys.readouterr()
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from pinlocal.viz.meshcat_scene import network_references
+    text = page.read_text()
+    assert not network_references(text)
+    assert text.count("pinlocalToggle(") >= 3 and "constraint, cspace" in text   # two events listed
+    grid_png = tmp_path / "g.png"
+    assert main(["scan", pinlocal.model_path("five_bar_symmetric"), "--sweep", "1=-1:1:4", "--sweep", "5=-1:1:4",
+                 "--plot", str(grid_png)]) == 0
+    assert grid_png.stat().st_size > 1000
