@@ -235,3 +235,82 @@ def test_delta_with_a_flat_parallelogram_is_two_crossing_sheets():
     assert doc["components"] == [{"dimension": 5, "smooth": True}] * 2
     # the two sheets traced on the true loops: two limit tangent spaces of dimension 5
     assert len(_tangent_spaces(m, q, 5, samples=30)) == 2
+
+
+# ------------------------------------------------------------------ never regular against the evidence (item 3)
+
+def test_vanishing_truncation_that_the_true_v_refutes_is_refused():
+    # at order 1 the four-bar's bifurcation equations vanish ("regular"), but the points of x(u)
+    # do not project onto the true V: the answer is refused, not "regular"
+    m = pinlocal.load(pinlocal.model_path("four_bar"))
+    with pytest.raises(UnsupportedError, match="do not project onto the true V"):
+        analyze(m, order=1)
+    a = analyze(m)                      # the automatic orders decide it
+    assert a.type == "bifurcation" and a.certified
+
+
+# ------------------------------------------------------------------ exact models decide exactly (item 9)
+
+def _collinear_loop(tmp_path, xs):
+    return _model(tmp_path, "collinear loop", [(f"J{i + 1}", x, 0) for i, x in enumerate(xs)],
+                  [[f"J{i + 1}" for i in range(len(xs))]])
+
+
+def test_stretched_collinear_5r_is_rigid(tmp_path):
+    # sides 1, 2, 1, 3 stretched along the closing side 7: no other assembly nearby (d = 3, Morse definite)
+    m = _collinear_loop(tmp_path, [0, 1, 3, 4, 7])
+    a = analyze(m)
+    assert (a.rank, a.differential_dof, a.type, a.local_dof) == (2, 3, "isolated", 0) and a.certified
+    system = LoopClosure.at(m)
+    rng = np.random.default_rng(1)
+    for _ in range(20):                 # the true V has no point near q0 but q0
+        x0 = rng.normal(size=m.n)
+        xc, _, ok = correct(system, 1e-3 * x0 / np.linalg.norm(x0), tol=1e-15)
+        assert not ok or np.linalg.norm(xc) < 1e-6
+
+
+def test_folded_collinear_5r_is_a_cone(tmp_path):
+    # edges +2 -1 +3 -1 -3: two forward, three backward: an indefinite quadratic part of signature
+    # (1, 2), V a quadric cone of dimension 2, not smooth (hand-derived polygon-space geometry)
+    m = _collinear_loop(tmp_path, [0, 2, 1, 4, 3])
+    a = analyze(m)
+    assert (a.type, a.local_dof, a.components) == ("singular", 2, [{"dimension": 2, "smooth": False}])
+    # the true V: points at distance 1e-3 exist, with a continuum of tangent planes (no finite union of sheets)
+    assert len(_tangent_spaces(m, None, 2, samples=30)) >= 6
+
+
+def test_exact_lowest_forms_without_real_zero_are_decided_exactly():
+    import flint
+    from pinlocal.local.exact_real import no_common_real_zero
+    F = flint.fmpq
+    # u1^2 + 1e-8 u2^2 and u3^2: complex common zeros (u1 = +-1e-4 i u2), no real one but 0
+    forms = [{(2, 0, 0): F(1), (0, 2, 0): F(1, 10 ** 8)}, {(0, 0, 2): F(1)}]
+    assert no_common_real_zero(forms, 3) is True
+    eqs = [{(2, 0, 0): F(1), (0, 2, 0): F(1, 10 ** 8), (1, 1, 1): F(1)}, {(0, 0, 2): F(1), (0, 3, 0): F(1)}]
+    g = germ(eqs, 3, 5, True)
+    assert (g.type, g.local_dimension) == ("isolated", 0)
+    # the same in floating point rests on a numerical search that cannot separate 1e-16 from 0: refused
+    with pytest.raises(UnsupportedError):
+        germ([{k: float(v) for k, v in e.items()} for e in eqs], 3, 5, False)
+    # a real common zero (the u3 axis) is reported, not hidden
+    assert no_common_real_zero([{(2, 0, 0): F(1)}, {(0, 2, 0): F(1), (1, 1, 0): F(1)}], 3) is False
+
+
+def test_k33_on_two_lines_is_rigid(tmp_path):
+    # K3,3 with each part on a line (six points on a degenerate conic: infinitesimally flexible),
+    # bars as bodies and coaxial revolute joints at the vertices: rigid, decided exactly
+    A, B = [(0, 0), (1, 0), (3, 0)], [(0, 1), (2, 1), (5, 1)]
+    bar = lambda i, j: "ground" if (i, j) == (0, 0) else f"a{i + 1}b{j + 1}"
+    text = 'name = "K33"\n\n'
+    for i, (x, y) in enumerate(A):
+        for k in range(2):
+            text += (f'[[joint]]\nname = "a{i + 1}_{k + 1}"\naxis = [0, 0, 1]\npoint = [{x}, {y}, 0]\n'
+                     f'bodies = ["{bar(i, k)}", "{bar(i, k + 1)}"]\n\n')
+    for j, (x, y) in enumerate(B):
+        for k in range(2):
+            text += (f'[[joint]]\nname = "b{j + 1}_{k + 1}"\naxis = [0, 0, 1]\npoint = [{x}, {y}, 0]\n'
+                     f'bodies = ["{bar(k, j)}", "{bar(k + 1, j)}"]\n\n')
+    f = tmp_path / "k33.toml"
+    f.write_text(text)
+    a = analyze(pinlocal.load(str(f)))
+    assert a.exact and (a.rank, a.max_rank, a.type, a.local_dof) == (11, 12, "isolated", 0) and a.certified

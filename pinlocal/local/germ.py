@@ -15,6 +15,7 @@ from ..linalg import numerical_rank, pivots as _pivots, rref_pivots as _rref_piv
 from ..rings import (FSeriesRing, QSeriesRing, compose_terms, export, float_coeff_matrix, is_zero,
                      linear_combination, poly_dict, to_fmpq)
 from ..tolerances import Tolerances
+from .exact_real import exact_isolated
 from .germ_numeric import _germ_high
 from .germ_types import ConeLine, Germ, HalfBranch, _series_mul
 from .puiseux import _germ2
@@ -119,6 +120,10 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) ->
     split = split_germ(eqs, d, order, exact, tols, lambda sub, k: _germ(sub, k, order, exact, tols))
     if split is not None:
         return split
+    if exact:       # exact models decide exactly (Groebner bases over Q) before any numerical search
+        iso = exact_isolated(eqs, d, order, m_min)
+        if iso is not None:
+            return iso
     return _germ_high(eqs, d, order, m_min, tols)
 
 
