@@ -92,20 +92,44 @@ def _corpus(name):
     return assemble(pinlocal.load(path))
 
 
+def _analysis_page(make):
+    def page(tmp_path):
+        m = make()
+        return scene_html(m, motions=candidate_motions(m, steps=10))
+    return page
+
+
+def _cli_page(*argv):
+    """A page as ``pinlocal show ... --html`` writes it (with the actuation layer when inputs are known)."""
+    def page(tmp_path):
+        from pinlocal.cli import main
+        out = tmp_path / "cli.html"
+        assert main(["show", *argv, "--steps", "10", "--html", str(out)]) == 0
+        return out.read_text(encoding="utf-8")
+    return page
+
+
+def _model(name):
+    return lambda: pinlocal.load(pinlocal.model_path(name))
+
+
+# page -> (writer, singular part expected, colours that must show, colours that must not)
+_BLUE, _GREEN, _RED = pr.palette(3)
 PAGES = {
-    "four_bar": (lambda: pinlocal.load(pinlocal.model_path("four_bar")), True),
-    "double_watt": (lambda: pinlocal.load(pinlocal.model_path("double_watt")), True),
-    "corpus_5bar": (lambda: _corpus("5bar_linkage"), False),
-    "corpus_delta": (lambda: _corpus("robot_delta"), False),
+    "four_bar": (_analysis_page(_model("four_bar")), True, [_BLUE], [_GREEN, _RED]),
+    "double_watt": (_analysis_page(_model("double_watt")), True, [_BLUE], [_GREEN, _RED]),
+    "corpus_5bar": (_analysis_page(lambda: _corpus("5bar_linkage")), False, [_BLUE], [_GREEN, _RED]),
+    "corpus_delta": (_analysis_page(lambda: _corpus("robot_delta")), False, [_BLUE], [_GREEN, _RED]),
+    # actuation layer: green input sleeves (pinlocal.viz.actuation_scene.INPUT_COLOR) on joints 1 and 5
+    "five_bar_actuated": (_cli_page(pinlocal.model_path("five_bar"), "--inputs", "1,5"), False, [_BLUE, _GREEN],
+                          [_RED]),
 }
 
 
 @pytest.mark.parametrize("name", sorted(PAGES))
-def test_analysis_page_renders_offline_and_explains(name, tmp_path):
-    make, singular = PAGES[name]
-    m = make()
-    html = scene_html(m, motions=candidate_motions(m, steps=10))
-    img = render(html, tmp_path)
+def test_page_renders_offline_and_explains(name, tmp_path):
+    write, singular, present, absent = PAGES[name]
+    img = render(write(tmp_path), tmp_path)
     mask = drawn_mask(img)
     assert mask.mean() > 0.02, f"{name}: almost nothing drawn ({mask.mean():.3f})"
     ys, xs = np.nonzero(mask)
@@ -116,9 +140,11 @@ def test_analysis_page_renders_offline_and_explains(name, tmp_path):
         assert magenta > 150, f"{name}: singular part not highlighted ({magenta} px)"
     else:
         assert magenta < 30, f"{name}: highlight colour at a regular point ({magenta} px)"
-    shown = hue_near(img, pr.palette(1)[0])
+    shown = hue_near(img, present[0])
     assert shown > 1000, f"{name}: the shown curve's colour is missing ({shown} px)"
-    # the next curves' colours (green, red) are not shown: one curve at a time (the colours further down
-    # the palette, purple and cyan, also arise from blending the blue copy with magenta joints and highlights)
-    for other in pr.palette(3)[1:]:
-        assert hue_near(img, other) < 0.2 * shown
+    for c in present[1:]:
+        assert hue_near(img, c) > 300, f"{name}: colour {c:06x} missing"
+    # the next curves' colours are not shown: one curve at a time (colours further down the palette,
+    # purple and cyan, also arise from blending the blue copy with magenta joints and highlights)
+    for c in absent:
+        assert hue_near(img, c) < 0.2 * shown, f"{name}: colour {c:06x} present"

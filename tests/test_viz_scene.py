@@ -244,3 +244,23 @@ def test_build_scene_on_a_pinocchio_meshcat_visualizer():
         html = vis.static_html()
     assert [g.label for g in info.groups] == ["A", "B"]
     assert "/meshcat/pinlocal/motions/A" in str(_commands(html))
+
+
+def test_unresolved_kernel_directions_are_never_called_smooth():
+    # a MotionSet as candidate_motions returns it at a point whose germ the analysis did not resolve:
+    # kernel directions with smooth=None, one of them with no point of V found along it
+    from pinlocal.motions import Motion, MotionSet
+    q0 = np.zeros(3)
+    e1, e2 = np.eye(3)[0], np.eye(3)[1]
+    path = lambda d: np.array([q0, 0.1 * d, 0.2 * d])
+    ms = MotionSet(q0, 1, np.eye(3)[:, :2], [
+        Motion("+ker 1", e1, None, "kernel", path(e1), np.zeros(3), True),
+        Motion("-ker 1", -e1, None, "kernel", path(-e1), np.zeros(3), True),
+        Motion("+ker 2", e2, None, "kernel", q0[None, :], np.zeros(1), False),
+        Motion("-ker 2", -e2, None, "kernel", path(-e2), np.zeros(3), False)], "singular", 2, "")
+    groups, skipped = motion_groups(ms)
+    assert skipped == ["+ker 2: no point of V found along it (not a motion)"]
+    assert [g.members for g in groups] == [(0, 1), (3,)]
+    assert all("smooth" not in g.kind and "not a classified branch" in g.kind for g in groups)
+    assert "tracing stopped early" in groups[1].kind
+    assert point_kind(ms).startswith("singular point")

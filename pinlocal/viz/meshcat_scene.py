@@ -311,7 +311,8 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
             _robot_tracks(vis, ghost, rb, g.frames, anim)
         _robot_joint_marks(vis, m, geom, q0, mobile, sing, view)
     else:
-        view = pr.fit_view(np.vstack([joint_points(m, geom, x) for x in every]), view_direction(geom))
+        # joint points only: margin for the joint cylinders and the perspective of the tilted view
+        view = pr.fit_view(np.vstack([joint_points(m, geom, x) for x in every]), view_direction(geom), margin=1.25)
         pr.apply_view(vis, view)
         _draw_linkage(vis, geom, m, "pinlocal/linkage", mobile, sing)
         G0 = body_placements(geom, m, q0)

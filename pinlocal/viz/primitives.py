@@ -165,6 +165,9 @@ def text_label(node, text: str, position, height: float, font_size: int = 64, up
     class Sprite(mg.Object):
         _type = "Sprite"
 
+    # meshcat shrinks the font until the text fits the canvas width: choose that size here, so that
+    # every label comes out ``height`` tall whatever its length
+    font_size = int(min(font_size, max(8, TEXT_CANVAS / (0.62 * max(len(text), 1)))))
     S = height * TEXT_CANVAS / font_size
     node.set_object(Sprite(mg.Box([1, 1, 1]), SpriteMaterial(map=TextTexture(), transparent=True,
                                                             depthTest=False, depthWrite=False)))
@@ -307,7 +310,8 @@ def track(anim, vis, path: str, placements: Sequence[np.ndarray]) -> None:
 
 def legend_html(rows: Sequence[tuple[str, int | None]], title: str = "", footer: str = "",
                 selector: Sequence[tuple[str, int]] | None = None) -> str:
-    """Legend overlay: ``rows`` of text with optional colour swatch, optional radio selector rows.
+    """Legend overlay (collapsible under its ``title``): ``rows`` of text with optional colour swatch,
+    optional radio selector rows.
 
     ``selector`` rows are ``(text, colour)``; the first is checked; choosing one
     calls ``pinlocalShow(k)`` (see :func:`selector_script`).
@@ -318,9 +322,8 @@ def legend_html(rows: Sequence[tuple[str, int | None]], title: str = "", footer:
 
     out = ['<div id="pinlocal-legend" style="position:absolute;left:8px;top:8px;z-index:10;max-width:420px;'
            'font:12px sans-serif;background:rgba(255,255,255,0.9);padding:6px 8px;border-radius:4px;'
-           'border:1px solid #ccc">']
-    if title:
-        out.append(f'<div style="font-weight:bold">{_html.escape(title)}</div>')
+           'border:1px solid #ccc"><details open><summary style="font-weight:bold;cursor:pointer">'
+           f'{_html.escape(title or "legend")}</summary>']
     for text, c in rows:
         out.append(f"<div>{swatch(c) if c is not None else ''}{_html.escape(text)}</div>")
     for k, (text, c) in enumerate(selector or []):
@@ -329,7 +332,7 @@ def legend_html(rows: Sequence[tuple[str, int | None]], title: str = "", footer:
                    f'{swatch(c)}{_html.escape(text)}</label>')
     if footer:
         out.append(f'<div style="color:#555;margin-top:4px">{_html.escape(footer)}</div>')
-    out.append("</div>")
+    out.append("</details></div>")
     return "".join(out)
 
 
