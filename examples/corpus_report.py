@@ -4,10 +4,14 @@ Usage::
 
     python examples/corpus_report.py [CORPUS_DIR] [--out docs/corpus.md] [--print]
 
-CORPUS_DIR defaults to ``../shared/corpus/example-parallel-robots`` (relative to the repository).
+CORPUS_DIR is a folder of ``<robot>/robot.urdf`` + ``robot.yaml``, by default the corpus checked out
+beside the repository (``../shared/corpus/example-parallel-robots``; get it with
+``git clone https://github.com/Gepetto/example-parallel-robots``).  Without it the report runs on the
+robots shipped in ``models/`` (``models/five_bar_robot``) and prints the page instead of overwriting
+docs/corpus.md.
 For each ``*/robot.urdf`` (with its ``robot.yaml``): load, assemble from q = 0 by damped least
 squares (pinlocal.assembly.assemble), cross-check against Pinocchio (pinlocal check), and analyse
-(SPEC 5.2, ``pinlocal.analysis.analyze`` when available; otherwise only the first-order figures
+(``pinlocal.analysis.analyze`` when available; otherwise only the first-order figures
 rank and differential DOF from the Jacobian).  The corpus README's first-order figures (measured
 with Pinocchio) are read from its table and compared.
 """
@@ -36,6 +40,8 @@ except ImportError:  # pragma: no cover - the analysis issue is not merged
 import pinocchio  # noqa: E402,F401  (same reason)
 
 DEFAULT_CORPUS = os.path.join(os.path.dirname(REPO), "shared", "corpus", "example-parallel-robots")
+SHIPPED = os.path.join(REPO, "models")      # models/<robot>/robot.urdf: the robots shipped with pinlocal
+CORPUS_URL = "https://github.com/Gepetto/example-parallel-robots"
 TOL = 1e-9          # relative rank tolerance (largest singular value) for the first-order fallback
 
 
@@ -108,7 +114,7 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
         "(`robot.urdf` + `robot.yaml` from Gepetto/example-parallel-robots, "
         f"`{os.path.relpath(folder, REPO)}`) is loaded, assembled from q = 0 by damped least squares "
         "(`pinlocal.assembly.assemble`), cross-checked against Pinocchio (`pinlocal check`, 5 random "
-        "configurations plus the assembled one) and analysed (SPEC 5.2"
+        "configurations plus the assembled one) and analysed (`pinlocal analyze`"
         + ("" if have_analysis else "; `pinlocal.analysis` was not available, so only the first-order "
                                     "figures are given")
         + f").  Rank tolerance: {TOL:g} relative to the largest singular value.",
@@ -139,7 +145,7 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
         if f is None:
             lines.append(f"| {r['robot']} | – | {r['joints']} / {r['loops']} / {r['rank']} / {r['differential_dof']} | – |")
             continue
-        n3 = 3 * r["loop_kinds"].count("3d")        # spherical joint of each 3d closure (SPEC 2)
+        n3 = 3 * r["loop_kinds"].count("3d")        # spherical joint of each 3d closure (as pinlocal models every spherical joint)
         agree = (f["joints"] == r["joints"] - n3 and f["rank"] == r["rank"] - n3
                  and f["differential_dof"] == r["differential_dof"])
         note = "yes" if agree and not n3 else ("yes, after the 3d closure's 3 sphere joints (see below)" if agree else "NO")
@@ -151,7 +157,7 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
         "",
         "- `5bar_linkage_iso3d` has a `3d` closure.  Pinocchio keeps it as 3 constraint rows on 5 joints "
         "(rank 3, 2 DOF); pinlocal makes every closure a rigid loop and models the `3d` closure as a "
-        "spherical joint at the closure point (SPEC 2): 3 more joints (`..._sx`, `_sy`, `_sz`) and 3 more "
+        "spherical joint at the closure point (as pinlocal models every spherical joint): 3 more joints (`..._sx`, `_sy`, `_sz`) and 3 more "
         "independent rows, so 8 joints, rank 6 and the same differential DOF 2.",
         "- Joint counts otherwise agree: the corpus URDFs already write their ball joints as revolute "
         "triples (`*_rev0/1/2`), which pinlocal keeps (and recognises as spherical triples).",
@@ -170,7 +176,7 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
     ]
     if have_analysis:
         regular = [r["robot"] for r in rows if r["analysis"] and r["analysis"].get("type") == "regular"]
-        lines += ["Local DOF, type and singularity flags are those of `pinlocal analyze` (SPEC 5.2) at the "
+        lines += ["Local DOF, type and singularity flags are those of `pinlocal analyze` at the "
                   "assembled configuration"
                   + (f"; {len(regular)} of {len(rows)} robots are regular there (local DOF = differential DOF): "
                      "damped least squares from q = 0 lands on generic closed configurations, as expected"
@@ -186,12 +192,23 @@ def corpus_rows(folder: str) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("corpus", nargs="?", default=DEFAULT_CORPUS)
+    ap.add_argument("corpus", nargs="?", default=None,
+                    help=f"folder of <robot>/robot.urdf (default: {os.path.relpath(DEFAULT_CORPUS, REPO)}, "
+                         "else the robots shipped in models/)")
     ap.add_argument("--out", default=os.path.join(REPO, "docs", "corpus.md"))
     ap.add_argument("--print", action="store_true", help="print the page instead of writing it")
     args = ap.parse_args(argv)
+    if args.corpus is None:
+        args.corpus = DEFAULT_CORPUS
+        if not os.path.isdir(DEFAULT_CORPUS):
+            print(f"corpus_report: no corpus at {os.path.relpath(DEFAULT_CORPUS)} (get it from {CORPUS_URL}); "
+                  "running on the robots shipped in models/ and printing the page", file=sys.stderr)
+            args.corpus, args.print = SHIPPED, True
     if not os.path.isdir(args.corpus):
         print(f"corpus_report: {args.corpus}: no such folder", file=sys.stderr)
+        return 2
+    if not glob.glob(os.path.join(args.corpus, "*", "robot.urdf")):
+        print(f"corpus_report: {args.corpus}: no <robot>/robot.urdf in it", file=sys.stderr)
         return 2
     rows = corpus_rows(args.corpus)
     text = markdown(rows, readme_figures(args.corpus), args.corpus)

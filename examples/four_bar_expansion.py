@@ -2,8 +2,8 @@
 
 Run:  python examples/four_bar_expansion.py
 
-Loads models/four_bar.toml (folded rhombus, symbolic link length L, screws mirrored as SPEC
-section 2 requires), expands the loop constraint to third order with the engine (the seed's
+Loads models/four_bar.toml (folded rhombus, symbolic link length L, screws mirrored: joints at x = L, 2L, L, 0,
+the mirror image of the seed's listing), expands the loop constraint to third order with the engine (the seed's
 recursion, exact rational polynomials in x1..x4 and L), prints
 
     d f,   d f + 1/2 d^2 f,   d f + 1/2 d^2 f + 1/6 d^3 f

@@ -549,3 +549,20 @@ def test_minors_loop_honours_the_time_limit():
     with pytest.raises(budget.TimeLimitExceeded):
         with budget.time_limit(1e-9, "minors"):
             pinlocal.minor_differentials(pinlocal.load(FOUR_BAR), 3, 3)
+
+
+# ----------------------------------------------------------------- the shipped robot
+
+def test_shipped_five_bar_robot_matches_its_hand_derived_geometry():
+    """models/five_bar_robot: joints at (0,0), (0,1), (0.5,1.75), (1,0), (1,1), axes z; one 6d loop."""
+    m = pinlocal.load(os.path.join(MODELS, "five_bar_robot", "robot.urdf"))
+    assert m.joint_names == ["mot1", "elbow1", "tip", "mot2", "elbow2"] and m.actuated == ("mot1", "mot2")
+    points = {"mot1": (0, 0), "elbow1": (0, 1), "tip": (0.5, 1.75), "mot2": (1, 0), "elbow2": (1, 1)}
+    for name, (x, y) in points.items():
+        # revolute about z through (x, y, 0): Y = (0, 0, 1; p x e) = (0, 0, 1, y, -x, 0)
+        assert np.allclose(m.screw_array()[m.joint_index(name)], [0, 0, 1, y, -x, 0]), name
+    assert m.exact and m.gamma == 1 and m.closure_residual() == 0
+    a = pinlocal.analyze(m, inputs=["mot1", "mot2"])
+    # planar 5R loop: rank 3, two DOF; neither leg stretched nor the distal links collinear: regular
+    assert (a.rank, a.max_rank, a.local_dof, a.type) == (3, 3, 2, "regular")
+    assert a.actuation.type_II is False
