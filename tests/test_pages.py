@@ -33,8 +33,11 @@ def browser():
     return None
 
 
-def render(html: str, tmp_path, size=(1000, 700), budget_ms=1300) -> np.ndarray:
-    """Screenshot (H, W, 3) floats in [0, 1] of a page opened offline (any network access fails)."""
+def render(html: str, tmp_path, size=(1000, 700), budget_ms=1300, fragment: str = "") -> np.ndarray:
+    """Screenshot (H, W, 3) floats in [0, 1] of a page opened offline (any network access fails).
+
+    ``fragment`` is appended to the page's URL (e.g. ``"#curve=1"``).
+    """
     exe = browser()
     if exe is None:
         if os.environ.get("PINLOCAL_REQUIRE_BROWSER"):
@@ -47,7 +50,7 @@ def render(html: str, tmp_path, size=(1000, 700), budget_ms=1300) -> np.ndarray:
            "--disable-component-update", "--disable-sync", "--no-first-run",
            "--host-resolver-rules=MAP * ~NOTFOUND",
            f"--user-data-dir={tempfile.mkdtemp(dir=tmp_path)}", f"--screenshot={shot}",
-           f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}", page.as_uri()]
+           f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}", page.as_uri() + fragment]
     try:
         subprocess.run(cmd, capture_output=True, timeout=120)
     except subprocess.TimeoutExpired:
@@ -109,11 +112,21 @@ def _cli_page(*argv):
     return page
 
 
+def _scan_page(*argv):
+    """The page of ``pinlocal scan ... --html``."""
+    def page(tmp_path):
+        from pinlocal.cli import main
+        out = tmp_path / "scan.html"
+        assert main(["scan", *argv, "--html", str(out)]) == 0
+        return out.read_text(encoding="utf-8")
+    return page
+
+
 def _model(name):
     return lambda: pinlocal.load(pinlocal.model_path(name))
 
 
-# page -> (writer, singular part expected, colours that must show, colours that must not)
+# page -> (writer, singular part expected (None: page without that layer), colours that must show, must not)
 _BLUE, _GREEN, _RED = pr.palette(3)
 PAGES = {
     "four_bar": (_analysis_page(_model("four_bar")), True, [_BLUE], [_GREEN, _RED]),
@@ -123,6 +136,10 @@ PAGES = {
     # actuation layer: green input sleeves (pinlocal.viz.actuation_scene.INPUT_COLOR) on joints 1 and 5
     "five_bar_actuated": (_cli_page(pinlocal.model_path("five_bar"), "--inputs", "1,5"), False, [_BLUE, _GREEN],
                           [_RED]),
+    # scan path page: the singular configurations met along the path as red copies (no singular-part layer)
+    "scan_change_point_four_bar": (_scan_page(pinlocal.model_path("change_point_four_bar"),
+                                              "--sweep", "A=0:6.283185307179586:21", "--branch", "1,1"),
+                                   None, [_RED], [_GREEN]),
 }
 
 
@@ -138,7 +155,7 @@ def test_page_renders_offline_and_explains(name, tmp_path):
     magenta = hue_near(img, pr.HIGHLIGHT)
     if singular:
         assert magenta > 150, f"{name}: singular part not highlighted ({magenta} px)"
-    else:
+    elif singular is False:
         assert magenta < 30, f"{name}: highlight colour at a regular point ({magenta} px)"
     shown = hue_near(img, present[0])
     assert shown > 1000, f"{name}: the shown curve's colour is missing ({shown} px)"
@@ -148,3 +165,14 @@ def test_page_renders_offline_and_explains(name, tmp_path):
     # purple and cyan, also arise from blending the blue copy with magenta joints and highlights)
     for c in absent:
         assert hue_near(img, c) < 0.2 * shown, f"{name}: colour {c:06x} present"
+
+
+def test_the_other_curve_is_selectable(tmp_path):
+    """The four-bar page opened on its second curve: its colour shows, the first curve's does not."""
+    m = pinlocal.load(pinlocal.model_path("four_bar"))
+    html = scene_html(m, motions=candidate_motions(m, steps=10))
+    first = render(html, tmp_path)
+    second = render(html, tmp_path, fragment="#curve=1")
+    for img, on, off in ((first, _BLUE, _GREEN), (second, _GREEN, _BLUE)):
+        shown, hidden = hue_near(img, on), hue_near(img, off)
+        assert shown > 1000 and hidden < 0.2 * shown, (shown, hidden)

@@ -337,10 +337,17 @@ def legend_html(rows: Sequence[tuple[str, int | None]], title: str = "", footer:
 
 
 def selector_script(paths: Sequence[str]) -> str:
-    """``pinlocalShow(k)``: make scene folder ``paths[k]`` visible and the others hidden."""
+    """``pinlocalShow(k)``: make scene folder ``paths[k]`` visible and the others hidden.
+
+    A page opened as ``page.html#curve=k`` shows curve ``k`` (0-based) once the scene is loaded
+    (links to one curve, and the render tests).
+    """
     full = json.dumps(["/meshcat/" + p.strip("/") for p in paths])
     return ("<script>function pinlocalShow(k){var p=" + full + ";for(var i=0;i<p.length;i++){"
-            "viewer.handle_command({type:'set_property',path:p[i],property:'visible',value:i==k});}}</script>")
+            "viewer.handle_command({type:'set_property',path:p[i],property:'visible',value:i==k});}"
+            "var r=document.getElementsByName('pinlocal-motion');if(r[k]){r[k].checked=true;}}"
+            "window.addEventListener('load',function(){var m=/curve=(\\d+)/.exec(location.hash);"
+            "if(m){setTimeout(function(){pinlocalShow(+m[1]);},400);}});</script>")
 
 
 def static_page(vis, overlay: str = "") -> str:
