@@ -52,6 +52,7 @@ from .local import exact_jacobian, to_fmpq
 from .mechanism import Loop, Mechanism
 from .motions import LoopClosure, Motion, candidate_motions, correct
 from .units import characteristic_length
+from .validate import one_line
 
 __all__ = ["Actuation", "LockedAnalysis", "Output", "actuation_analysis", "analyze", "resolve_inputs",
            "resolve_outputs", "output_jacobian", "locked_linkage", "welded_linkage", "first_order",
@@ -779,4 +780,4 @@ def actuation_text(act: Actuation) -> str:
             bodies = moving_bodies(m, act.q, act.idle_motions[:, i])
             lines.append(f"    {i + 1}: joints {', '.join(js)}" + (f" (turns {', '.join(bodies)})" if bodies else ""))
     lines.extend(f"  note: {t}" for t in act.notes)
-    return "\n".join(lines)
+    return "\n".join(one_line(line) for line in lines)     # names from the model never break a line

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .validate import one_line
+
 __all__ = ["scan_json", "scan_text"]
 
 
@@ -64,4 +66,4 @@ def scan_text(r) -> str:
     else:
         out.append(f"stopped at t = {r.stopped['t']:.10f}: {r.stopped['reason']}")
     out.extend(f"note: {n}" for n in r.notes)
-    return "\n".join(out)
+    return "\n".join(one_line(line) for line in out)     # names from the model never break a line

@@ -239,7 +239,7 @@ def check_output_path(path: str, field: str) -> str:
 _ORDER_FLAGS = ("order",)
 _COUNT_FLAGS = {"k": 1, "steps": 1, "samples": 0, "workers": 1}
 _POSITIVE_FLAGS = ("step", "window", "time_limit")
-_OUTPUT_FLAGS = {"out": "--out", "html": "--html", "plot": "--plot"}
+_OUTPUT_FLAGS = {"out": "--out", "html": "--html", "plot": "--plot", "png": "--png"}
 
 
 def validate_arguments(args: Any) -> None:

@@ -566,3 +566,18 @@ def test_shipped_five_bar_robot_matches_its_hand_derived_geometry():
     # planar 5R loop: rank 3, two DOF; neither leg stretched nor the distal links collinear: regular
     assert (a.rank, a.max_rank, a.local_dof, a.type) == (3, 3, 2, "regular")
     assert a.actuation.type_II is False
+
+
+def test_control_characters_escaped_in_actuation_and_scan_text(tmp_path, capsys):
+    text = open(os.path.join(MODELS, "slider_crank.toml"), encoding="utf-8").read()
+    text = (text.replace('name = "A"', 'name = "A\\nX"\nactuated = true', 1)
+            .replace('["ground", "slider"]', '["ground", "sl\\tider"]').replace('["rod", "slider"]', '["rod", "sl\\tider"]'))
+    p = tmp_path / "names.toml"
+    p.write_text(text)
+    for argv in (["analyze", str(p), "--outputs", "sl\tider"], ["scan", str(p), "--sweep", "P=0:1:5"],
+                 ["check", str(p)]):
+        code, out, err = _run(argv, capsys)
+        assert code == 0, err
+        assert "\t" not in out and not any(line.startswith("X") for line in out.splitlines()), out
+    code, out, err = _run(["analyze", str(p), "--outputs", "sl\tider"], capsys)
+    assert "inputs A\\nX; outputs sl\\tider" in out
