@@ -264,3 +264,16 @@ def test_unresolved_kernel_directions_are_never_called_smooth():
     assert all("smooth" not in g.kind and "not a classified branch" in g.kind for g in groups)
     assert "tracing stopped early" in groups[1].kind
     assert point_kind(ms).startswith("singular point")
+
+
+def test_curves_agree_with_the_analysis_components():
+    import dataclasses
+    from pinlocal.viz.groups import components_note, scene_plan
+    for name in ("four_bar", "double_watt"):
+        m = _model(name)
+        a = pinlocal.analyze(m)
+        plan = scene_plan(m, motions=candidate_motions(m, steps=4), analysis=a)
+        assert components_note(plan.groups, a) == "" and not any("component" in s for s in plan.skipped)
+        # a disagreement is said, not hidden
+        wrong = dataclasses.replace(a, components=[{"dimension": 1, "smooth": True}] * 3)
+        assert "3 smooth" in components_note(plan.groups, wrong)

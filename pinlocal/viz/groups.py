@@ -28,7 +28,7 @@ from ..motions import candidate_motions
 from ..singular_part import singular_part
 from .primitives import palette
 
-__all__ = ["ScenePlan", "scene_plan", "MotionGroup", "motion_groups", "point_kind", "joint_labels", "label_key", "SHORT_NAMES"]
+__all__ = ["ScenePlan", "scene_plan", "components_note", "MotionGroup", "motion_groups", "point_kind", "joint_labels", "label_key", "SHORT_NAMES"]
 
 SHORT_NAMES = 6      # joint names up to this length label the joints; longer ones: x1, x2, ... and a key
 
@@ -221,11 +221,13 @@ class ScenePlan:
     colors: list
 
 
-def scene_plan(mech, q: Sequence[float] | None = None, motions=None, singular=None) -> ScenePlan:
+def scene_plan(mech, q: Sequence[float] | None = None, motions=None, singular=None, analysis=None) -> ScenePlan:
     """Check that ``q`` closes the loops; the curves to show, their colours, mobile and singular joints.
 
     ``motions`` (:func:`pinlocal.motions.candidate_motions`) and ``singular``
-    (:func:`pinlocal.singular_part.singular_part`) are computed when not given.
+    (:func:`pinlocal.singular_part.singular_part`) are computed when not given.  With the
+    ``analysis`` the motions rest on, the curves are checked against its ``components``
+    (:func:`components_note`).
     """
     m = mech.substituted() if mech.parameters else mech
     q0 = m.configuration(q)
@@ -237,4 +239,25 @@ def scene_plan(mech, q: Sequence[float] | None = None, motions=None, singular=No
     N = motions.kernel
     mobile = frozenset(j for j in range(m.n) if N.shape[1] and float(np.max(np.abs(N[j]))) > 1e-8)
     groups, skipped = motion_groups(motions)
+    note = components_note(groups, analysis)
+    if note:
+        skipped = skipped + [note]
     return ScenePlan(m, q0, motions, singular, mobile, groups, skipped, palette(len(groups)))
+
+
+def components_note(groups: list[MotionGroup], analysis) -> str:
+    """``""`` when the curves shown agree with the analysis' curve components, else a legend line saying how not.
+
+    A curve component of ``V`` at ``q0`` is made of two half-branches: smooth ones are the
+    "smooth branch" groups, non-smooth ones the "cusp" groups.
+    """
+    comps = [c for c in getattr(analysis, "components", None) or [] if c.get("dimension") == 1]
+    if not comps or not groups:
+        return ""
+    want = (sum(1 for c in comps if c["smooth"]), sum(1 for c in comps if not c["smooth"]))
+    got = (sum(1 for g in groups if g.kind.startswith("smooth branch")),
+           sum(1 for g in groups if g.kind.startswith("cusp")))
+    if want == got:
+        return ""
+    return (f"note: the analysis has {want[0]} smooth and {want[1]} non-smooth curve component(s); "
+            f"the traced half-branches pair into {got[0]} and {got[1]}")

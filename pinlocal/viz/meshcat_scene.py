@@ -265,7 +265,7 @@ def _robot_tracks(vis, ghost, robot, frames: np.ndarray, anim) -> None:
 # --------------------------------------------------------------------------
 
 def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions: MotionSet | None = None,
-                fps: int = 24, singular: SingularPart | None = None) -> SceneInfo:
+                fps: int = 24, singular: SingularPart | None = None, analysis=None) -> SceneInfo:
     """Draw the linkage at ``q`` and animate the curves of its candidate motions in a meshcat ``Visualizer``.
 
     Parameters
@@ -283,6 +283,8 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
         Animation frame rate.
     singular : SingularPart, optional
         The singular joints to highlight (computed by :func:`pinlocal.singular_part.singular_part` if None).
+    analysis : Analysis, optional
+        The analysis the motions rest on: the curves are checked against its components.
 
     Returns
     -------
@@ -291,7 +293,7 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
     meshcat, _, _ = _meshcat()
     if not hasattr(vis, "set_object") and hasattr(vis, "viewer"):
         vis = vis.viewer                 # a Pinocchio MeshcatVisualizer: draw on its meshcat viewer
-    plan = scene_plan(mech, q, motions, singular)
+    plan = scene_plan(mech, q, motions, singular, analysis)
     m, q0, motions, singular = plan.mechanism, plan.q0, plan.motions, plan.singular
     mobile, sing, groups, skipped, colors = set(plan.mobile), set(singular.joints), plan.groups, plan.skipped, plan.colors
     paths = [f"pinlocal/motions/{g.label}" for g in groups]
