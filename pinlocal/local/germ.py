@@ -11,6 +11,7 @@ from typing import Any, Sequence
 import flint
 import numpy as np
 
+from ..errors import UnsupportedError
 from ..linalg import numerical_rank, pivots as _pivots, rref_pivots as _rref_pivots
 from ..rings import (FSeriesRing, QSeriesRing, compose_terms, export, float_coeff_matrix, is_zero,
                      linear_combination, poly_dict, to_fmpq)
@@ -19,7 +20,7 @@ from .exact_real import exact_isolated
 from .germ_numeric import _germ_high
 from .germ_types import ConeLine, Germ, HalfBranch, _series_mul
 from .puiseux import _germ2
-from .splitting import SplitGerm, split_germ
+from .splitting import SplitGerm, obstruction_note, split_germ
 
 __all__ = ["germ"]
 
@@ -124,7 +125,13 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) ->
         iso = exact_isolated(eqs, d, order, m_min)
         if iso is not None:
             return iso
-    return _germ_high(eqs, d, order, m_min, tols)
+    try:
+        return _germ_high(eqs, d, order, m_min, tols)
+    except UnsupportedError as exc:
+        why = obstruction_note(eqs, d, order, exact, tols)
+        if why is None:
+            raise
+        raise UnsupportedError(f"real germ in {d} kernel coordinates: {why}; not decided") from exc
 
 
 def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> Germ:

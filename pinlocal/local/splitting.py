@@ -42,7 +42,7 @@ from ..rings import compose_terms, export, poly_dict, series_ring, to_fmpq
 from ..tolerances import Tolerances
 from .germ_types import Germ
 
-__all__ = ["SplitGerm", "split_germ", "germ_components", "hensel_factors", "product_germ"]
+__all__ = ["SplitGerm", "split_germ", "germ_components", "hensel_factors", "product_germ", "obstruction_note"]
 
 
 @dataclass(frozen=True)
@@ -185,17 +185,20 @@ def _rational_factors(G: dict, d: int) -> list[list] | None:
 
 # ------------------------------------------------------------------ graded Hensel lifting
 
-def hensel_factors(e: dict, d: int, order: int, exact: bool, tols: Tolerances) -> list[dict] | None:
+def hensel_factors(e: dict, d: int, order: int, exact: bool, tols: Tolerances,
+                   obstruction: list | None = None) -> list[dict] | None:
     """``e = U prod_i F_i`` through degree ``order`` with ``F_i = L_i + ...`` (module docstring), or ``None``.
 
-    Returns the factors ``F_i`` as dicts (known through degree ``order - p + 1``).
+    Returns the factors ``F_i`` as dicts (known through degree ``order - p + 1``).  When the lowest
+    form factors but the lifting is obstructed, the degree of the obstruction is appended to
+    ``obstruction`` (if given).
     """
     p = _lowest(e)
     G = _homogeneous(e, p)
     L = _rational_factors(G, d) if exact else _linear_factors(G, d, tols)
     if L is None and exact and p == 2:
         # irrational tangent data (e.g. u1^2 - 2 u2^2): lift in floating point
-        return hensel_factors({m: float(c) for m, c in e.items()}, d, order, False, tols)
+        return hensel_factors({m: float(c) for m, c in e.items()}, d, order, False, tols, obstruction)
     if L is None:
         return None
     unit = (lambda v: to_fmpq(v)) if exact else float
@@ -227,6 +230,8 @@ def hensel_factors(e: dict, d: int, order: int, exact: bool, tols: Tolerances) -
         b = [rhs.get(m, zero) for m in rows]
         sol = _solve(A, b, exact, tols)
         if sol is None:
+            if obstruction is not None:
+                obstruction.append(N)
             return None
         for (who, mu), v in zip(cols, sol):
             if v == 0:
@@ -486,4 +491,14 @@ def split_germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerance
     g = _sheets(eqs, d, order, exact, tols)
     if g is not None and g.local_dimension >= 2:
         return g
+    return None
+
+
+def obstruction_note(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> str | None:
+    """Why the sheets failed, for the refusal message: the degree at which a splitting is obstructed."""
+    for k, e in enumerate(eqs):
+        obs: list = []
+        if hensel_factors(e, d, order, exact, tols, obs) is None and obs:
+            return (f"the lowest form of bifurcation equation {k + 1} factors into smooth sheets but the "
+                    f"splitting is obstructed at degree {obs[0]} (V is not a union of smooth sheets there)")
     return None
