@@ -59,8 +59,6 @@ _SCHEDULE_2D = (4, 5, 6, 8, 12, 16)
 _SCHEDULE_HIGH = (3, 5, 6)     # d >= 3: stop at 3 when the bifurcation equations vanish (regular)
 _SCHEDULE_MORE = (8, 10)       # d >= 3: orders tried when the true V does not confirm the answer
 _SCHEDULE_MORE_2D = (20,)
-_CLOSE_MARGIN = 10.0           # a rank decision within this factor of the tolerance is reported as close
-_NEAR = 1e-2                   # warn in the text when a configuration of lower rank is nearer (dimensionless)
 
 
 @dataclass(frozen=True)
@@ -359,7 +357,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
                 kinematic = bool(sr.kinematic) or cspace
     if gm.type == "isolated" and sr is None:
         kinematic = False          # V = {q0} near q0: the differential DOF is trivially constant on it
-    certified = _certified(red, cond, confirmed, notes, tol)
+    certified = _certified(red, cond, confirmed, notes, tols)
     configuration = units.to_model(mech.configuration(red.q))
     robot = getattr(original, "robot", None)
     if robot is not None and hasattr(robot, "original_configuration"):
@@ -438,21 +436,22 @@ def _product_analysis(original: Mechanism, q: Sequence[float] | None, order: int
                     certified=all(a.certified for _, a in subs), units=units, tolerances=tols)
 
 
-def _certified(red: Reduction, cond: Conditioning, confirmed: bool | None, notes: list, tol: float) -> bool:
+def _certified(red: Reduction, cond: Conditioning, confirmed: bool | None, notes: list, tols: Tolerances) -> bool:
     """``False`` (with a note) when the answer rests on an order or a check that did not confirm it."""
+    tol, close = tols.rank, tols.rank_close
     ok = True
     if confirmed is False:
         ok = False
     if any(t.startswith("answer determined at order") for t in notes):
         ok = False
-    if cond.rank_margin is not None and cond.rank_margin < _CLOSE_MARGIN:
+    if cond.rank_margin is not None and cond.rank_margin < close:
         notes.append(f"rank decision close to the tolerance: sigma_r / sigma_1 = "
                      f"{cond.rank_margin * tol:.3g} against tol {tol:.1e}")
         ok = False
     s = cond.singular_values
-    if not red.exact and numerical_rank(None, tol / _CLOSE_MARGIN, s=s) > red.rank:
+    if not red.exact and numerical_rank(None, tol / close, s=s) > red.rank:
         notes.append(f"largest neglected singular value sigma_{red.rank + 1} / sigma_1 = {s[red.rank] / s[0]:.3g} "
-                     f"is within a factor {_CLOSE_MARGIN:g} of the tolerance {tol:.1e}")
+                     f"is within a factor {close:g} of the tolerance {tol:.1e}")
         ok = False
     return ok
 
@@ -492,13 +491,13 @@ def _conditioning_lines(a: Analysis, at: str) -> list[str]:
            + ("" if a.units is None else f"   [unit of length {a.units.length:g}]")]
     if c.rank_margin is not None:
         out.append(f"  rank margin sigma_r / sigma_1 / tol = {c.rank_margin:.3g}"
-                   + ("  (CLOSE to the tolerance)" if c.rank_margin < _CLOSE_MARGIN else ""))
+                   + ("  (CLOSE to the tolerance)" if c.rank_margin < a.tolerances.rank_close else ""))
     if c.nearest_singular is None:
         out.append(f"  no configuration of lower rank found within 1 (rad / unit of length) of {at}")
     else:
         out.append(f"  nearest configuration of V with rank < {a.rank}: about {c.nearest_singular:.3g} away "
                    "(joint space, rad / unit of length)")
-        if a.type in ("regular", "isolated") and c.nearest_singular < _NEAR:
+        if a.type in ("regular", "isolated") and c.nearest_singular < a.tolerances.near_singular:
             out.append(f"  WARNING: {at} is {a.type} but only {c.nearest_singular:.3g} from a configuration of "
                        "lower rank: small errors in the model or the configuration can change the answer")
     return out

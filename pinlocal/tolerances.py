@@ -62,6 +62,12 @@ class Tolerances:
         Newton projection moves it by at most ``projection * s``.
     kernel : float
         Numerical kernel of a constraint Jacobian during continuation (relative to ``s_max``).
+    rank_close : float
+        A rank decision with ``sigma_r / sigma_1`` (or the largest neglected singular value) within
+        this factor of ``rank`` is reported as close (``certified`` false, a note).
+    near_singular : float
+        The text warns when a regular configuration is closer than this (joint space, rad /
+        characteristic lengths) to a configuration of lower rank.
     """
 
     rank: float = 1e-9
@@ -77,6 +83,8 @@ class Tolerances:
     residual: float = 1e-10
     projection: float = 1e-4
     kernel: float = 1e-8
+    rank_close: float = 10.0
+    near_singular: float = 1e-2
 
     @classmethod
     def from_tol(cls, tol: float) -> "Tolerances":
