@@ -14,7 +14,7 @@ from typing import Any, Callable, Sequence
 
 from .budget import time_limit
 from .errors import ModelError, PinlocalError
-from .validate import MAX_ORDER, joint_values, minor_scale, minor_size, one_line, validate_arguments
+from .validate import MAX_ORDER, check_joint_values, joint_values, minor_scale, minor_size, one_line, validate_arguments
 
 __all__ = ["main", "build_parser", "load_model"]
 
@@ -69,6 +69,8 @@ def load_model(args: argparse.Namespace):
     q = _parse_q(getattr(args, "at", None))
     if q is not None and len(q) != mech.n:
         raise ModelError(f"--at: {len(q)} values given, the model has {mech.n} joints ({', '.join(mech.joint_names)})")
+    if q is not None:
+        check_joint_values(mech, q, f"{args.model}: --at")
     if getattr(args, "hold", None) and not getattr(args, "assemble", False):
         raise ModelError(f"{args.model}: --hold applies to --assemble")
     if getattr(args, "assemble", False):

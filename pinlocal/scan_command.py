@@ -6,7 +6,10 @@ import json
 import os
 import sys
 
+import numpy as np
+
 from .errors import ModelError
+from .validate import check_joint_values
 
 __all__ = ["scan_command", "check_output_path"]
 
@@ -65,9 +68,13 @@ def scan_command(mech, args: argparse.Namespace, q) -> int:
             raise ModelError("--sweep: at most two (a path, or a grid); use --path FILE.csv for a multi-joint path")
         if len({s[0] for s in sweeps}) != len(sweeps):
             raise ModelError("--sweep: the same name twice")
+        for nm, a, b, _ in sweeps:
+            if nm in mech.joint_names:
+                check_joint_values(mech, {nm: a, nm + " end": b}, f"{args.model}: --sweep")
         result = scan(mech, sweep={nm: (a, b, N) for nm, a, b, N in sweeps}, **kw)
     else:
         names, table = read_path_csv(args.path)
+        check_joint_values(mech, np.asarray(table, dtype=float).ravel(), f"{args.path}: values")
         result = scan(mech, path=table, names=names, **kw)
     if args.json:
         json.dump(scan_json(result), sys.stdout, separators=(",", ":"))

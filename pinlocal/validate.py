@@ -30,7 +30,8 @@ from .errors import ModelError
 
 __all__ = ["MAX_ORDER", "MAX_MAGNITUDE", "finite_number", "joint_values", "tolerance", "order",
            "check_output_path", "validate_arguments", "minor_size", "minor_scale", "one_line", "free_joints",
-           "check_numbers", "xml_numbers", "nonzero_axis"]
+           "check_numbers", "xml_numbers", "nonzero_axis",
+           "joint_value_limit", "check_joint_values"]
 
 MAX_ORDER = 32
 MAX_MAGNITUDE = 1e300
@@ -60,7 +61,10 @@ def one_line(text: str) -> str:
     return "".join(out)
 
 
-def finite_number(value: float, where: str, limit: float = MAX_MAGNITUDE) -> float:
+_RESCALE = "rescale: answers do not depend on the unit of length"
+
+
+def finite_number(value: float, where: str, limit: float = MAX_MAGNITUDE, hint: str = _RESCALE) -> float:
     """``value`` as a float, refused unless finite with ``|value| <= limit``.
 
     Examples
@@ -79,8 +83,7 @@ def finite_number(value: float, where: str, limit: float = MAX_MAGNITUDE) -> flo
     if not math.isfinite(v):
         raise ModelError(f"{where}: {v} is not a finite number")
     if abs(v) > limit:
-        raise ModelError(f"{where}: {v:g} is larger in magnitude than {limit:g} "
-                         "(rescale: answers do not depend on the unit of length)")
+        raise ModelError(f"{where}: {v:g} is larger in magnitude than {limit:g} ({hint})")
     return v
 
 
@@ -264,11 +267,11 @@ def validate_arguments(args: Any) -> None:
     for name, low in _COUNT_FLAGS.items():
         v = get(name)
         if v is not None and v < low:
-            raise ModelError(f"{pre}--{name} {v}: must be an integer >= {low}")
+            raise ModelError(f"{pre}--{name.replace('_', '-')} {v}: must be an integer >= {low}")
     for name in _POSITIVE_FLAGS:
         v = get(name)
         if v is not None and not (math.isfinite(v) and v > 0):
-            raise ModelError(f"{pre}--{name} {v:g}: must be a finite number > 0")
+            raise ModelError(f"{pre}--{name.replace('_', '-')} {v:g}: must be a finite number > 0")
     v = get("max_seconds")
     if v is not None and not (math.isfinite(v) and v > 0):
         raise ModelError(f"{pre}--max-seconds {v:g}: must be a finite number of seconds > 0")
@@ -289,6 +292,30 @@ def free_joints(mechanism: Any) -> list[str]:
     """
     used = {j for lp in mechanism.loops for j in lp.joints}
     return [nm for i, nm in enumerate(mechanism.joint_names) if i not in used]
+
+
+JOINT_VALUE_FACTOR = 1e6
+
+
+def joint_value_limit(mechanism: Any) -> float:
+    """Largest ``|value|`` of a joint value (``--at``, ``--sweep`` ends, path files): ``1e6 * max(1, size)``.
+
+    ``size`` is the largest screw entry (a length in the model's unit), so the bound follows the
+    unit of length; for angles it is a million radians.  Beyond it the continuation's steps and
+    power series overflow double precision (and the work is unbounded).
+    """
+    size = max((abs(float(v)) for v in mechanism.screw_array().ravel()), default=0.0)
+    return JOINT_VALUE_FACTOR * max(1.0, size)
+
+
+def check_joint_values(mechanism: Any, values: Any, where: str) -> None:
+    """Every joint value finite with ``|v| <= joint_value_limit(mechanism)``; ``values``: a sequence or ``{name: v}``."""
+    limit = joint_value_limit(mechanism)
+    items = values.items() if isinstance(values, dict) else enumerate(values)
+    for key, v in items:
+        label = f"'{one_line(str(key))}'" if isinstance(key, str) else f"value {key + 1}"
+        finite_number(v, f"{where}: {label}", limit,
+                      "joint values are at most a million radians, or a million model sizes for sliders")
 
 
 def xml_numbers(text: str, count: int | None, where: str) -> list[float]:

@@ -581,3 +581,21 @@ def test_control_characters_escaped_in_actuation_and_scan_text(tmp_path, capsys)
         assert "\t" not in out and not any(line.startswith("X") for line in out.splitlines()), out
     code, out, err = _run(["analyze", str(p), "--outputs", "sl\tider"], capsys)
     assert "inputs A\\nX; outputs sl\\tider" in out
+
+
+@pytest.mark.parametrize("argv", [
+    ["scan", os.path.join(MODELS, "slider_crank.toml"), "--sweep", "A=0:1e100:5"],
+    ["scan", os.path.join(MODELS, "slider_crank.toml"), "--sweep", "P=-1e300:0:5"],
+    ["analyze", FOUR_BAR, "--at=1e7,0,0,0"],
+])
+def test_joint_values_beyond_a_million_model_sizes_are_refused(capsys, argv):
+    # before: overflow warnings and exit 1 (scan), or an analysis at a meaningless angle
+    code, out, err = _run(argv, capsys)
+    _one_line(code, out, err, os.path.basename(argv[1]), "million")
+
+
+def test_path_file_values_are_bounded(tmp_path, capsys):
+    csv = tmp_path / "p.csv"
+    csv.write_text("A,B\n0,0\n1e200,0\n")
+    code, out, err = _run(["scan", os.path.join(MODELS, "slider_crank.toml"), "--path", str(csv)], capsys)
+    _one_line(code, out, err, "p.csv", "million")
