@@ -46,7 +46,7 @@ import sympy as sp
 from .analysis import Analysis
 from .analysis import analyze as _analyze_core
 from .bodies import body_paths, body_twist_jacobian, has_bodies, rebased
-from .errors import ModelError, PinlocalError, UnsupportedError
+from .errors import ModelError, UnsupportedError
 from .linalg import exact_rank, kernel_basis, pivots
 from .local import exact_jacobian, to_fmpq
 from .mechanism import Loop, Mechanism

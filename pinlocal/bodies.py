@@ -32,7 +32,7 @@ import numpy as np
 import sympy as sp
 
 from .errors import ModelError, UnsupportedError
-from .mechanism import Joint, Loop, Mechanism
+from .mechanism import Loop, Mechanism
 from .screws import Ad, exp_screw
 
 __all__ = ["has_bodies", "ground_body", "body_names", "body_paths", "world_screws_by_bodies",

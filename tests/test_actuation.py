@@ -335,8 +335,6 @@ def _cli(*args):
 
 
 def _write_toml(tmp_path, m_points, name="fb.toml"):
-    import tomllib  # noqa: F401  (python >= 3.11: the loader's reader)
-    O1, A1, P, A2, O2 = m_points
     lines = ['name = "5-bar"']
     for nm, p, b, act in zip(["base1", "elbow1", "tip", "elbow2", "base2"], m_points,
                              [("ground", "crank1"), ("crank1", "distal1"), ("distal1", "distal2"),

@@ -68,7 +68,6 @@ def test_finite_type_II_is_animated():
     assert not any(p.startswith("pinlocal/actuation/type_II") for p in log)
     ms = self_motions(act, steps=8)
     assert len(ms) == 2 and all(mo.source == "locked" and mo.complete for mo in ms)
-    m = act.mechanism
     for mo in ms:
         assert np.max(mo.residuals) < 1e-9
         assert np.allclose(mo.q[:, [0, 4]], 0.0)       # the inputs stay locked along the whole motion

@@ -132,7 +132,7 @@ def actuation_legend(act, drawn: dict | None = None) -> list:
                          "animated as the curves 'type II ...'", TYPE2_COLOR))
         else:
             order = act.locked.rigidity_order
-            rows.append((f"TYPE II: with the inputs locked the linkage moves to first order only"
+            rows.append(("TYPE II: with the inputs locked the linkage moves to first order only"
                          + (f" (blocked at order {order}{', shaky' if order == 2 else ''})" if order else "")
                          + (f": red arrows on {drawn['II']} joint point(s)" if drawn.get("II") else ""), TYPE2_COLOR))
     else:
