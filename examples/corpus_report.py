@@ -34,7 +34,8 @@ from pinlocal.assembly import assemble, gimbal_margins  # noqa: E402
 from pinlocal.io.pinocchio import check  # noqa: E402
 
 try:  # imported once here so that the per-robot times do not include module imports
-    from pinlocal.analysis import analysis_json, analyze  # noqa: E402
+    from pinlocal.actuation import analyze  # noqa: E402  (the analysis plus the actuation object)
+    from pinlocal.analysis import analysis_json  # noqa: E402
 except ImportError:  # pragma: no cover - the analysis issue is not merged
     analyze = analysis_json = None
 import pinocchio  # noqa: E402,F401  (same reason)
@@ -104,6 +105,14 @@ def _flags(doc: dict | None) -> str:
     return ", ".join(k for k in ("constraint", "kinematic", "cspace") if s.get(k)) or "none"
 
 
+def _idle(doc: dict) -> str:
+    """``motors / passive DOF with the motors locked`` (generic value: the idle motions), from the actuation object."""
+    act = doc.get("actuation")
+    if not act:
+        return "–"
+    return f"{len(act['inputs'])} / {act['passive_dof_generic']}" + (" (type II)" if act["type_II"] else "")
+
+
 def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
     total = sum(r["time"] for r in rows)
     have_analysis = any(r["analysis"] for r in rows)
@@ -119,8 +128,8 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
                                     "figures are given")
         + f").  Rank tolerance: {TOL:g} relative to the largest singular value.",
         "",
-        "| robot | joints | loops | rank | differential DOF | local DOF | type | flags | spherical triples re-based | check | time (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| robot | joints | loops | rank | differential DOF | local DOF | type | flags | motors / idle DOF | spherical triples re-based | check | time (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         doc = r["analysis"] or {}
@@ -128,7 +137,7 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
         lines.append(
             f"| {r['robot']} | {r['joints']} | {r['loops']} ({kinds}) | {r['rank']} | {r['differential_dof']} | "
             f"{doc.get('local_dof', '–')} | {doc.get('type', '–')} | {_flags(r['analysis'])} | "
-            f"{r['rebased']} | {r['check']:.1e} | {r['time']:.2f} |")
+            f"{_idle(doc)} | {r['rebased']} | {r['check']:.1e} | {r['time']:.2f} |")
     lines += [
         "",
         f"Total (load + assemble + analyse): {total:.2f} s for {len(rows)} robots "
@@ -176,6 +185,10 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
     ]
     if have_analysis:
         regular = [r["robot"] for r in rows if r["analysis"] and r["analysis"].get("type") == "regular"]
+        lines += ["Motors / idle DOF: the closure YAML's `name_mot` and the passive DOF with those motors locked "
+                  "at generic configurations near the assembled one (`actuation.passive_dof_generic`): the "
+                  "idle motions, e.g. the spins of rods between two spherical joints or of closure bodies "
+                  "between two coaxial joints (`pinlocal analyze ... --assemble` names their joints).", ""]
         lines += ["Local DOF, type and singularity flags are those of `pinlocal analyze` at the "
                   "assembled configuration"
                   + (f"; {len(regular)} of {len(rows)} robots are regular there (local DOF = differential DOF): "
