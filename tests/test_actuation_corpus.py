@@ -174,7 +174,13 @@ def test_corpus_delta_constructed_type_II_overlapping_rods():
            "transmission_connecting_rod": dc2}
     q = P.configuration(rot)
     m = P.m
+    # the main 5-bar is now exactly at the overlap; the transmission chain follows it (exactly so when the
+    # assembly landed in the parallelogram modes, by Newton with the main 5-bar held otherwise)
+    main = ["mot1_rod1", "free1_rod1", "free2_rod1", "mot1_rod2", "free1_rod2"]
+    q = np.array(assemble(m, q, hold=main, rebase_spherical=False).configuration(None))
     assert m.closure_residual(q) < 1e-12
+    Pn = (P.point("free1_rod1", q), P.point("free1_rod2", q), P.point("free2_rod1", q))
+    assert np.linalg.norm(Pn[0] - Pn[1]) < 1e-12 and abs(np.linalg.norm(Pn[2] - Pn[0]) - l1) < 1e-12
     motors = ("mot1_rod1", "mot1_rod2")
     assert P.constrained_kernel(P.q0, motors, "effector") == (3, 0)
     assert P.constrained_kernel(q, motors, "effector") == (4, 1)
