@@ -193,6 +193,10 @@ def scene_picture(mech: Mechanism, out: str, q: Sequence[float] | None = None, m
     marker = 1.7 * bar_radius(geom) if meshes is None else 0.03 * view.radius
     where = pr.place_labels(anchors, [t for _, t in label_groups], view.right, view.up, lab_h, obstacles=P0,
                             clearance=marker)
+    # the panels show the labels too (boxes as place_labels sizes them)
+    for (_, text), c in zip(label_groups, _project(where, view)[0]):
+        half = np.array([0.3 * lab_h * len(text) + 0.1 * lab_h, 0.65 * lab_h])
+        lo, hi = np.minimum(lo, c - half), np.maximum(hi, c + half)
     for idx in range(rows_n * cols_n):
         ax = axes[idx // cols_n][idx % cols_n]
         ax.set_axis_off()
