@@ -314,3 +314,19 @@ def test_k33_on_two_lines_is_rigid(tmp_path):
     f.write_text(text)
     a = analyze(pinlocal.load(str(f)))
     assert a.exact and (a.rank, a.max_rank, a.type, a.local_dof) == (11, 12, "isolated", 0) and a.certified
+
+
+@pytest.mark.parametrize("exact", [True, False])
+def test_splitting_lemma_for_a_degenerate_quadratic_part(exact):
+    # (y1 + z^2/2)^2 + y2^2 + 7/4 z^4: definite quadratic part of rank 2 plus h(z) = 7/4 z^4 > 0: isolated
+    g = germ(_e([{(2, 0, 0): 1, (0, 2, 0): 1, (1, 0, 2): 1, (0, 0, 4): 2}], exact), 3, 6, exact)
+    assert (g.type, g.local_dimension) == ("isolated", 0)
+    # (y1 - z^2)^2 + y2^2 = 0: the smooth curve y1 = z^2, y2 = 0 (h = 0), both half-branches on it
+    g = germ(_e([{(2, 0, 0): 1, (0, 2, 0): 1, (1, 0, 2): -2, (0, 0, 4): 1}], exact), 3, 6, exact)
+    assert (g.type, g.local_dimension, len(g.half_branches)) == ("regular", 1, 2)
+    for h in g.half_branches:
+        u = h.point(0.1)
+        assert abs(u[0] - u[2] ** 2) < 1e-12 and abs(u[1]) < 1e-12 and abs(abs(u[2]) - 0.1) < 1e-12
+    # y1^2 + y2^2 = z^4: a surface (two nappes), not decided by these rules: refused
+    with pytest.raises(UnsupportedError):
+        germ(_e([{(2, 0, 0): 1, (0, 2, 0): 1, (0, 0, 4): -1}], exact), 3, 6, exact)

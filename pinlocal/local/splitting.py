@@ -16,7 +16,9 @@ For ``d >= 3`` kernel coordinates with no linear terms left, :func:`split_germ` 
    a flat parallelogram cross like this (``L_1 L_2 = ``the quadratic part);
 3. **Morse with parameters**: one equation whose quadratic part is non-degenerate: definite ->
    ``{0}`` (2-determined, certified), indefinite with ``d >= 3`` -> a quadric cone (dimension
-   ``d - 1``, one non-smooth piece).
+   ``d - 1``, one non-smooth piece); a quadratic part definite on its range of rank ``k < d``: the
+   splitting lemma ``g ~ Q(y) + h(z)`` (:func:`_splitting_lemma`) -> smooth of dimension ``d - k`` when
+   ``h`` vanishes through the order, isolated when the lowest form of ``h`` is definite of the sign of ``Q``.
 
 Everything else returns ``None`` (the caller tries the numerical lowest-form analysis or refuses).
 Sheets rest on the truncation (the Hensel obstructions vanish only through ``order``): the germ
@@ -357,6 +359,11 @@ def product_germ(factors: Sequence[tuple[list[int], Germ]], d: int, order: int, 
     halves = []
     if dim == 1:
         for idx, g in factors:
+            if g.local_dimension == 1 and not g.half_branches:     # a free (or smooth) line: u = +-tau e
+                for sgn in (1.0, -1.0):
+                    co = np.zeros((d, 2))
+                    co[idx[0], 1] = sgn
+                    halves.append(HalfBranch(co[:, 1].copy(), True, 1, co))
             for h in g.half_branches:
                 co = np.zeros((d, h.coeffs.shape[1]))
                 co[idx] = h.coeffs
@@ -486,11 +493,103 @@ def split_germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerance
         return product_germ(factors, d, order, m_min)
     if len(eqs) == 1 and _lowest(eqs[0]) == 2:
         g = _morse(eqs[0], d, order, exact, tols)
+        if g is None:
+            g = _splitting_lemma(eqs[0], d, order, tols)
         if g is not None:
             return g
     g = _sheets(eqs, d, order, exact, tols)
     if g is not None and g.local_dimension >= 2:
         return g
+    return None
+
+
+def _derivative(e: dict, i: int) -> dict:
+    out = {}
+    for m, c in e.items():
+        if m[i]:
+            mm = list(m)
+            mm[i] -= 1
+            out[tuple(mm)] = c * m[i]
+    return out
+
+
+def _splitting_lemma(e: dict, d: int, order: int, tols: Tolerances) -> SplitGerm | None:
+    """One equation, quadratic part definite on its range of rank ``0 < k < d`` (Morse lemma with parameters).
+
+    In orthonormal eigen-coordinates ``u = V y + N z`` the critical points in ``y`` form the smooth graph
+    ``y = phi(z)`` (implicit function theorem on ``dg/dy = 0``, series in ``z``) and
+    ``g ~ Q(y) + h(z)`` with ``h(z) = g(phi(z), z)``.  ``Q`` definite, so ``V = {Q(y) = -h(z)}``:
+    ``h = 0`` through the order -> ``V = {y = phi(z)}`` smooth of dimension ``d - k`` (truncation: sampled
+    for the check on the true ``V``); a lowest form of ``h`` that is definite (``d - k = 1``: an even power;
+    a quadratic form) of the sign of ``Q`` -> isolated.  Anything else: ``None``.
+    """
+    S = _symmetric(_homogeneous(e, 2), d)
+    w, W = np.linalg.eigh(S)
+    big = max(float(np.max(np.abs(w))), 1e-300)
+    rng_ = [i for i in range(d) if abs(w[i]) > tols.rank * big]
+    ker = [i for i in range(d) if i not in rng_]
+    k = len(rng_)
+    if not 0 < k < d or (np.any(w[rng_] > 0) and np.any(w[rng_] < 0)):
+        return None
+    sign = 1.0 if w[rng_[0]] > 0 else -1.0
+    T = np.hstack([W[:, rng_], W[:, ker]])                  # u = T (y; z)
+    R = series_ring(d, order, False)
+    lin = []
+    for i in range(d):
+        acc: Any = 0
+        for j in range(d):
+            if abs(T[i, j]) > 0:
+                acc = acc + R.var(j) * float(T[i, j])
+        lin.append(acc)
+    G = poly_dict(export(compose_terms({m: float(c) for m, c in e.items()}, lin, R), R), d)
+    G = {m: c for m, c in G.items() if abs(c) > tols.zero * max(abs(v) for v in G.values())}
+    dz = d - k
+    Rz = series_ring(dz, order, False)
+    zs = [Rz.var(l) for l in range(dz)]
+    ys: list = [0] * k
+    grads = [_derivative(G, j) for j in range(k)]
+    for _ in range(order):
+        args = ys + zs
+        vals = [compose_terms(gj, args, Rz) for gj in grads]
+        ys = [ys[j] - vals[j] * (1.0 / (2 * w[rng_[j]])) if not isinstance(vals[j], (int, float)) else ys[j]
+              for j in range(k)]
+    h = poly_dict(export(compose_terms(G, ys + zs, Rz), Rz), dz)
+    scale = max(abs(float(v)) for v in e.values())
+    h = {m: c for m, c in h.items() if abs(c) > tols.zero * scale and sum(m) >= 1}
+    phi = [poly_dict(export(y, Rz), dz) if not isinstance(y, (int, float)) else {} for y in ys]
+    if not h:
+        def sampler(s: float, rng) -> list:
+            z = rng.normal(size=dz)
+            z = s * z / np.linalg.norm(z)
+            y = np.array([sum(c * np.prod(z ** np.array(m)) for m, c in p.items()) for p in phi])
+            return [T @ np.concatenate([y, z])]
+        halves = []
+        if dz == 1:                    # the smooth curve u(tau) = T (phi(tau), tau), both half-branches
+            from .germ_types import HalfBranch
+            co = np.zeros((d, order + 1))
+            for j, pj in enumerate(phi):
+                for m, c in pj.items():
+                    if m[0] <= order:
+                        co[:, m[0]] += T[:, j] * float(c)
+            co[:, 1] += T[:, k]
+            sgn = (-1.0) ** np.arange(order + 1)
+            t = co[:, 1] / np.linalg.norm(co[:, 1])
+            halves = [HalfBranch(t, True, 1, co), HalfBranch(-t, True, 1, co * sgn)]
+        return SplitGerm(dz, halves, "regular", order, 2, [], 1, dz, d, sequence=[(1, d), (2, dz)],
+                         components=({"dimension": dz, "smooth": True},), method="sheets", sampler=sampler)
+    p = min(sum(m) for m in h)
+    H = {m: c for m, c in h.items() if sum(m) == p}
+    definite = False
+    if dz == 1:
+        c = next(iter(H.values()))
+        definite = p % 2 == 0 and c * sign > 0
+    elif p == 2:
+        ev = np.linalg.eigvalsh(_symmetric(H, dz)) * sign
+        definite = bool(np.min(ev) > tols.rank * max(float(np.max(np.abs(ev))), 1e-300))
+    if definite:
+        return SplitGerm(0, [], "isolated", order, 2, [], p, 0, d, sequence=[(i, dz if i < p else 0)
+                                                                            for i in range(1, p + 1)],
+                         components=({"dimension": 0, "smooth": True},), method="morse")
     return None
 
 
