@@ -38,7 +38,7 @@ def main(outdir: str = "double_watt_out") -> int:
         fh.write(scene_html(m, motions=motions))
 
     for (i, j), name in (((0, 4), "cusp_x1_x5.png"), ((0, 1), "projection_x1_x2.png")):
-        sec = section_curves(m, (i, j), order=2, window=0.5)
+        sec = section_curves(m, (i, j), motions=motions, order=2, window=0.5)
         draw_section(sec, m, os.path.join(outdir, name))
 
     # seed fig. DoubleWattConfigs: one configuration on each half-branch, at distance ~0.3 from q0

@@ -50,7 +50,8 @@ from .errors import ModelError, UnsupportedError
 from .linalg import exact_rank, kernel_basis, pivots
 from .local import exact_jacobian, to_fmpq
 from .mechanism import Loop, Mechanism
-from .motions import LoopClosure, Motion, candidate_motions, correct
+from .continuation import LoopClosure, correct
+from .motions import Motion, candidate_motions
 from .units import characteristic_length
 from .validate import one_line
 

@@ -45,7 +45,7 @@ from .local.splitting import SplitGerm, _type_of, germ_components
 from .maxrank import _screws_exact, max_rank, max_rank_exact, max_rank_float, screw_algebra_bound
 from .linalg import numerical_rank
 from .mechanism import Mechanism
-from .motions import LoopClosure, correct
+from .continuation import LoopClosure, correct
 from .products import loop_groups, product_components, product_sequence, strata_dimension, sub_mechanism
 from .rings import is_zero
 from .tolerances import DEFAULT_TOL, Tolerances

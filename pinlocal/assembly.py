@@ -42,7 +42,7 @@ import sympy as sp
 from .errors import ModelError, NotClosedError
 from .limits import bounds_for
 from .mechanism import Mechanism
-from .motions import LoopClosure
+from .continuation import LoopClosure
 from .progress import progress
 from .screws import Ad, exp_screw, inverse_transform
 
@@ -54,7 +54,7 @@ def loop_residual(mech: Mechanism, q: Sequence[float] | None = None) -> tuple[np
     """Residual ``r(q)`` (shape ``(12 gamma,)``) and its exact Jacobian (shape ``(12 gamma, n)``).
 
     ``r`` stacks the top 3x4 blocks of ``f_l(q) - I`` (row major); it is
-    :meth:`pinlocal.motions.LoopClosure.evaluate` at ``q``.
+    :meth:`pinlocal.continuation.LoopClosure.evaluate` at ``q``.
     """
     m = mech.substituted() if mech.parameters else mech
     return LoopClosure(m, np.zeros(m.n)).evaluate(m.configuration(q))

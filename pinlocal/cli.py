@@ -161,21 +161,110 @@ def cmd_minors(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .io.pinocchio import check_command
+    """``pinlocal check MODEL``: print the largest deviations; exit 1 above tolerance, else 0."""
+    from .io.pinocchio import check
     mech, q = load_model(args)
-    return check_command(mech, args, q)
+    samples = int(getattr(args, "samples", 20) or 0)
+    if samples < 0:
+        raise ModelError(f"{mech.source or mech.name}: --samples {samples}: must be >= 0")
+    res = check(mech, samples=samples, seed=int(getattr(args, "seed", 0) or 0), q=q, tol=getattr(args, "tol", None))
+    if getattr(args, "json", False):
+        json.dump(res.to_json(), sys.stdout, separators=(",", ":"))
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(res.text() + "\n")
+    return 0 if res.ok else 1
+
+
+def _show_actuation(mech, q, motions, args, steps: int, step: float):
+    """With inputs known (``--inputs``, name_mot, TOML actuated): the finite type-II motion added to
+    the curves, and the actuation layer (:func:`pinlocal.viz.actuation_scene.draw_actuation`) to draw."""
+    from dataclasses import replace
+    from .actuation import actuation_analysis, self_motions
+    from .analysis import analyze
+    from .viz.actuation_scene import draw_actuation
+    inputs, outputs = _names(getattr(args, "inputs", None)), _names(getattr(args, "outputs", None))
+    if inputs is None and not mech.actuated:
+        return motions, None
+    a = analyze(mech, q=q, order=getattr(args, "order", None), tol=getattr(args, "tol", None), with_strata=False)
+    act = actuation_analysis(a, inputs, outputs)
+    if act is None:
+        return motions, None
+    extra = self_motions(act, steps=steps, step_size=step)
+    if extra:        # the self-motion first: it is the curve shown when the page opens
+        motions = replace(motions, motions=extra + list(motions.motions))
+    return motions, (lambda vis, info: draw_actuation(vis, mech, q, act, info.view))
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    from .viz.meshcat_scene import show_command
+    """``pinlocal show MODEL [--html OUT.html] [--png OUT.png] [--order N] [--steps K] [--step H] [--at Q]``."""
+    from .motions import candidate_motions
+    from .viz.meshcat_scene import scene_html, serve_scene
+    from .viz.picture import scene_picture
     mech, q = load_model(args)
-    return show_command(mech, args, q)
+    steps = getattr(args, "steps", None) or 30
+    step = getattr(args, "step", None) or 0.025
+    if steps < 1 or not step > 0:
+        raise ModelError(f"{args.model}: --steps must be >= 1 and --step > 0")
+    out = None
+    if getattr(args, "html", None):
+        try:   # refuse an unwritable page before the tracing, not after it
+            out = open(args.html, "w", encoding="utf-8")
+        except OSError as exc:
+            raise ModelError(f"--html {args.html}: {exc.strerror}") from None
+    png = getattr(args, "png", None)
+    if png:
+        if os.path.splitext(png)[1].lower() not in (".png", ".svg"):
+            raise ModelError(f"--png {png}: expected a .png or .svg file name")
+        try:
+            open(png, "ab").close()
+        except OSError as exc:
+            raise ModelError(f"--png {png}: {exc.strerror}") from None
+    motions = candidate_motions(mech, q, order=getattr(args, "order", None), tol=getattr(args, "tol", None),
+                                steps=steps, step_size=step)
+    motions, decorate = _show_actuation(mech, q, motions, args, steps, step)
+    for mo in motions.motions:
+        worst = max(float(r) for r in mo.residuals)
+        print(f"{mo.label}: {len(mo.q) - 1} steps, closure residual <= {worst:.1e}"
+              f"{'' if mo.complete else ' (stopped early)'}", file=sys.stderr)
+    if png:
+        scene_picture(mech, png, q, motions)
+        print(png)
+    if out is not None:
+        with out:
+            out.write(scene_html(mech, q, motions, decorate=decorate))
+        print(args.html)
+    if png or out is not None:
+        return 0
+    serve_scene(mech, q, motions, decorate)
+    return 0
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from .viz.plots import plot_command
+    """``pinlocal plot MODEL --vars x1,x5 [--order N] [--window R] --out FIG.png|svg``."""
+    from .motions import candidate_motions
+    from .viz.plots import draw_section, parse_vars, section_curves
     mech, q = load_model(args)
-    return plot_command(mech, args, q)
+    variables = parse_vars(args.vars, mech)
+    window = getattr(args, "window", None) or 0.6
+    if not window > 0:
+        raise ModelError(f"--window {window}: must be positive")
+    if os.path.splitext(args.out)[1].lower() not in (".png", ".svg"):
+        raise ModelError(f"--out {args.out}: expected a .png or .svg file name")
+    m = mech.substituted() if mech.parameters else mech
+    tol = getattr(args, "tol", None)
+    # the half-branches of V from the analysis at the order it needs (steps=0: first points only)
+    motions = candidate_motions(m, q, order=None, tol=tol, steps=0, step_size=window / 60)
+    sec = section_curves(m, variables, q, motions=motions, order=getattr(args, "order", None), window=window,
+                         tol=tol)
+    for c in sec.curves:
+        print(f"{c.kind} {c.label}: {len(c.x) - 1} points, residual <= {max(float(r) for r in c.residuals):.1e}",
+              file=sys.stderr)
+    if sec.note:
+        print(f"note: {sec.note}", file=sys.stderr)
+    draw_section(sec, mech, args.out)
+    print(args.out)
+    return 0
 
 
 def cmd_scan(args: argparse.Namespace) -> int:

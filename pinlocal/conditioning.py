@@ -29,7 +29,7 @@ import numpy as np
 
 from .linalg import numerical_rank, singular_values
 from .mechanism import Mechanism
-from .motions import LoopClosure, correct
+from .continuation import LoopClosure, correct
 
 __all__ = ["Conditioning", "conditioning", "sigma_gradient", "nearest_lower_rank"]
 

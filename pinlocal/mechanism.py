@@ -23,7 +23,7 @@ import sympy as sp
 
 from .errors import ModelError, NotClosedError
 from .expr import is_exact
-from .screws import Ad, exp_screw
+from .screws import Ad, exp_factors, exp_screws
 
 __all__ = ["Joint", "Mimic", "Loop", "Mechanism", "fundamental_cycles", "JOINT_TYPES"]
 
@@ -281,24 +281,39 @@ class Mechanism:
             raise ModelError(f"{self.source or self.name}: configuration has {q.size} values, expected {self.n}")
         return q
 
-    def loop_prefix_transforms(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
-        """``G_1, ..., G_m`` with ``G_k = prod_{j<=k} exp(s_j q_j hat(Y_j))`` along loop ``l``; shape ``(m, 4, 4)``."""
-        Z = self.loop_screw_array(l)
+    def _loop_factors(self, l: int) -> tuple:
+        """:func:`pinlocal.screws.exp_factors` of loop ``l``'s signed screws (cached: the mechanism is immutable)."""
+        cache = self.__dict__.setdefault("_loop_factor_cache", {})
+        if l not in cache:
+            cache[l] = exp_factors(self.loop_screw_array(l))
+        return cache[l]
+
+    def loop_chain(self, l: int, q: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(f_l(q), G)``: the loop transform (seed eq. fl, with the closure offset) and the prefix products.
+
+        ``G[k] = prod_{i<=k} exp(q_{v_i} hat(Z_i))`` along loop ``l`` with the signed reference screws
+        ``Z`` of :meth:`loop_screw_array` (shape ``(m, 4, 4)``).  The package's one evaluation of a
+        loop product: :meth:`loop_transform`, :meth:`loop_prefix_transforms` and
+        :class:`pinlocal.continuation.LoopClosure` call it.
+        """
         q = self.configuration(q)
         loop = self.loops[l]
+        E = exp_screws(self.loop_screw_array(l), q[list(loop.joints)], self._loop_factors(l))
+        pre = np.empty_like(E)
         g = np.eye(4)
-        out = np.empty((len(loop.joints), 4, 4))
-        for k, j in enumerate(loop.joints):
-            g = g @ exp_screw(Z[k], q[j])
-            out[k] = g
-        return out
+        for k in range(len(E)):
+            g = g @ E[k]
+            pre[k] = g
+        c = loop.closure
+        return (g if c is None else g @ np.asarray(c, dtype=float)), pre
+
+    def loop_prefix_transforms(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
+        """``G_1, ..., G_m`` with ``G_k = prod_{j<=k} exp(s_j q_j hat(Y_j))`` along loop ``l``; shape ``(m, 4, 4)``."""
+        return self.loop_chain(l, q)[1]
 
     def loop_transform(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
         """``f_l(q)`` (seed eq. fl) as a 4x4 array."""
-        pre = self.loop_prefix_transforms(l, q)
-        f = pre[-1] if len(pre) else np.eye(4)
-        c = self.loops[l].closure
-        return f if c is None else f @ np.asarray(c, dtype=float)
+        return self.loop_chain(l, q)[0]
 
     def loop_screws(self, l: int, q: Sequence[float] | None = None) -> np.ndarray:
         """Signed instantaneous screws ``s_j S_j(q) = s_j Ad_{G_j(q)} Y_j`` of loop ``l`` (seed eq. Si); shape ``(m, 6)``.

@@ -34,7 +34,7 @@ import numpy as np
 from .errors import ModelError, UnsupportedError
 from .local import reduce
 from .mechanism import Mechanism
-from .motions import LoopClosure, correct
+from .continuation import LoopClosure, correct
 
 __all__ = ["Drive", "SeriesPredictor", "PathTracker", "naive_newton_path", "ORDERS"]
 

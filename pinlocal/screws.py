@@ -30,6 +30,7 @@ from typing import Any, Sequence
 import numpy as np
 
 __all__ = [
+    "exp_factors", "exp_screws",
     "cross_c", "bracket_c", "hat_c", "matmul_c", "lie_closure",
     "skew", "hat", "vee", "bracket", "ad", "Ad", "exp_screw", "inverse_transform",
     "revolute_screw", "prismatic_screw", "helical_screw",
@@ -179,12 +180,67 @@ def Ad(g: np.ndarray) -> np.ndarray:
     return out
 
 
-def exp_screw(y: np.ndarray, q: float | np.ndarray) -> np.ndarray:
-    """Closed-form ``exp(q hat(Y))`` (Rodrigues / Chasles), for any screw.
+def exp_factors(Z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The parts of ``exp(t hat(Z_k))`` that do not depend on ``t``: ``(|w_k|, skew(w_k), skew(w_k)^2)``.
 
-    Works for unit or non-unit angular parts (revolute, helical) and for
-    ``w = 0`` (prismatic).  ``q`` may be an array; the result then has shape
-    ``q.shape + (4, 4)``.
+    ``Z`` of shape ``(P, 6)`` (or ``(6,)``); returns arrays of shapes ``(P,)``, ``(P, 3, 3)``,
+    ``(P, 3, 3)``.  Cached per loop by :class:`pinlocal.mechanism.Mechanism` and passed to
+    :func:`exp_screws` by loops that evaluate the same screws many times.
+    """
+    Z = np.atleast_2d(np.asarray(Z, dtype=float))
+    th = np.linalg.norm(Z[:, :3], axis=1)
+    W = np.zeros((len(Z), 3, 3))
+    W[:, 0, 1], W[:, 0, 2], W[:, 1, 2] = -Z[:, 2], Z[:, 1], -Z[:, 0]
+    W[:, 1, 0], W[:, 2, 0], W[:, 2, 1] = Z[:, 2], -Z[:, 1], Z[:, 0]
+    return th, W, W @ W
+
+
+def exp_screws(Z: np.ndarray, t: np.ndarray,
+               factors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Closed-form ``exp(t_k hat(Z_k))`` for ``P`` screws at once (Rodrigues / Chasles); shape ``(P, 4, 4)``.
+
+    The package's one exponential of a screw (:func:`exp_screw` is its single-screw form).
+    Works for unit or non-unit angular parts (revolute, helical) and for ``w = 0`` (prismatic):
+    ``exp(t W) = I + sin(t|w|)/|w| W + (1 - cos(t|w|))/|w|^2 W^2`` and translation
+    ``V(t) v`` with ``V(t) = t I + (1 - cos)/|w|^2 W + (t|w| - sin)/|w|^3 W^2``.
+
+    Parameters
+    ----------
+    Z : ndarray of shape (P, 6)
+        Screws, omega first.
+    t : ndarray of shape (P,)
+        Joint values.
+    factors : tuple, optional
+        :func:`exp_factors` of ``Z`` (skips their recomputation).
+    """
+    Z = np.atleast_2d(np.asarray(Z, dtype=float))
+    t = np.asarray(t, dtype=float).reshape(-1)
+    th, W, W2 = exp_factors(Z) if factors is None else factors
+    v = Z[:, 3:]
+    P = len(t)
+    g = np.zeros((P, 4, 4))
+    g[:, 3, 3] = 1.0
+    g[:, :3, :3] = np.eye(3)
+    rot = th > 1e-300
+    tr = ~rot
+    g[tr, :3, 3] = t[tr, None] * v[tr]
+    if rot.any():
+        a = t[rot] * th[rot]
+        s, c = np.sin(a), np.cos(a)
+        h = th[rot]
+        g[rot, :3, :3] += (s / h)[:, None, None] * W[rot] + ((1 - c) / h ** 2)[:, None, None] * W2[rot]
+        vr = v[rot]
+        Wv = np.einsum("pij,pj->pi", W[rot], vr)
+        W2v = np.einsum("pij,pj->pi", W2[rot], vr)
+        g[rot, :3, 3] = (t[rot, None] * vr + ((1 - c) / h ** 2)[:, None] * Wv
+                         + ((a - s) / h ** 3)[:, None] * W2v)
+    return g
+
+
+def exp_screw(y: np.ndarray, q: float | np.ndarray) -> np.ndarray:
+    """Closed-form ``exp(q hat(Y))`` for one screw (:func:`exp_screws`).
+
+    ``q`` may be an array; the result then has shape ``q.shape + (4, 4)``.
 
     Examples
     --------
@@ -194,26 +250,9 @@ def exp_screw(y: np.ndarray, q: float | np.ndarray) -> np.ndarray:
     """
     y = np.asarray(y, dtype=float)
     q = np.asarray(q, dtype=float)
-    w, v = y[:3], y[3:]
-    th = float(np.linalg.norm(w))
-    W = skew(w)
-    W2 = W @ W
-    qq = q[..., None, None]
-    g = np.zeros(q.shape + (4, 4))
-    g[..., 3, 3] = 1.0
-    if th < 1e-300:
-        g[..., :3, :3] = np.eye(3)
-        g[..., :3, 3] = q[..., None] * v
-        return g
-    t = q * th
-    s = np.sin(t)[..., None, None]
-    c = np.cos(t)[..., None, None]
-    # exp(q W) = I + sin(q|w|)/|w| W + (1-cos(q|w|))/|w|^2 W^2
-    g[..., :3, :3] = np.eye(3) + s / th * W + (1 - c) / th**2 * W2
-    # V(q) = q I + (1-cos)/|w|^2 W + (q|w| - sin)/|w|^3 W^2
-    Vm = qq * np.eye(3) + (1 - c) / th**2 * W + (qq * th - s) / th**3 * W2
-    g[..., :3, 3] = Vm @ v
-    return g
+    flat = q.reshape(-1)
+    g = exp_screws(np.broadcast_to(y, (flat.size, 6)), flat)
+    return g.reshape(q.shape + (4, 4))
 
 
 def inverse_transform(g: np.ndarray) -> np.ndarray:

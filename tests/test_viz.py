@@ -173,7 +173,8 @@ def test_animation_frames_close_the_loops_and_start_at_q0(double_watt_page):
 
 def test_four_bar_section_two_curves_four_half_branches():
     m = _model("four_bar")
-    sec = section_curves(m, (0, 1), order=2, window=0.4)
+    sec = section_curves(m, (0, 1), motions=candidate_motions(m, steps=0, step_size=0.4 / 60), order=2,
+                         window=0.4)
     V = sec.of_kind("V")
     assert len(V) == 4
     for c in V:
@@ -188,7 +189,8 @@ def test_four_bar_section_two_curves_four_half_branches():
 
 def test_double_watt_section_cusp_and_seed_quartic():
     m = _model("double_watt")
-    sec = section_curves(m, (0, 1), order=2, window=0.5, step_size=0.02)
+    sec = section_curves(m, (0, 1), motions=candidate_motions(m, steps=0, step_size=0.02), order=2,
+                         window=0.5, step_size=0.02)
     V = sec.of_kind("V")
     assert len(V) == 2 and V[0].tangent @ V[1].tangent > 0.999    # one tangent ray: a cusp
     Vnu = sec.of_kind("V^nu")
@@ -206,7 +208,8 @@ def test_double_watt_section_cusp_and_seed_quartic():
 
 def test_draw_section_writes_png_and_svg(tmp_path):
     m = _model("four_bar")
-    sec = section_curves(m, (0, 2), order=2, window=0.3)
+    sec = section_curves(m, (0, 2), motions=candidate_motions(m, steps=0, step_size=0.3 / 60), order=2,
+                         window=0.3)
     png = draw_section(sec, m, str(tmp_path / "f.png"))
     svg = draw_section(sec, m, str(tmp_path / "f.svg"))
     assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n"

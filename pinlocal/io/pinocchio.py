@@ -37,9 +37,7 @@ Screw models without a URDF get a Pinocchio model of their open chains from
 """
 from __future__ import annotations
 
-import json
 import math
-import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
@@ -52,7 +50,7 @@ from ..screws import Ad, exp_screw, from_pinocchio as _swap, inverse_transform
 from ..validate import check_numbers, one_line
 
 __all__ = ["Closure", "JointMap", "RobotModel", "ChainModel", "from_pinocchio", "pinocchio_model",
-           "build_pinocchio_model", "world_screws", "CheckResult", "check", "check_command"]
+           "build_pinocchio_model", "world_screws", "CheckResult", "check"]
 
 # Pinocchio joint short names by kind.  Helical joints (HX/HY/HZ,
 # HelicalUnaligned) exist since Pinocchio 3.
@@ -849,17 +847,3 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
                      f"sample {s}, loop '{loop.name}' residual")
         mode = "screw chains"
     return CheckResult(mech.source or mech.name, len(qs), worst[0], worst[1], scale, tol, worst[2], mode)
-
-
-def check_command(mech: Mechanism, args: Any, q: Sequence[float] | None) -> int:
-    """``pinlocal check MODEL``: print the largest deviations; exit 1 above tolerance, else 0."""
-    samples = int(getattr(args, "samples", 20) or 0)
-    if samples < 0:
-        raise ModelError(f"{mech.source or mech.name}: --samples {samples}: must be >= 0")
-    res = check(mech, samples=samples, seed=int(getattr(args, "seed", 0) or 0), q=q, tol=getattr(args, "tol", None))
-    if getattr(args, "json", False):
-        json.dump(res.to_json(), sys.stdout, separators=(",", ":"))
-        sys.stdout.write("\n")
-    else:
-        sys.stdout.write(res.text() + "\n")
-    return 0 if res.ok else 1

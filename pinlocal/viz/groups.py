@@ -24,7 +24,6 @@ from typing import Sequence
 
 import numpy as np
 
-from ..motions import candidate_motions
 from ..singular_part import singular_part
 from .primitives import palette
 
@@ -224,16 +223,16 @@ class ScenePlan:
 def scene_plan(mech, q: Sequence[float] | None = None, motions=None, singular=None, analysis=None) -> ScenePlan:
     """Check that ``q`` closes the loops; the curves to show, their colours, mobile and singular joints.
 
-    ``motions`` (:func:`pinlocal.motions.candidate_motions`) and ``singular``
-    (:func:`pinlocal.singular_part.singular_part`) are computed when not given.  With the
-    ``analysis`` the motions rest on, the curves are checked against its ``components``
-    (:func:`components_note`).
+    ``motions`` (:func:`pinlocal.motions.candidate_motions`) are required (the visualisers draw
+    results, they do not compute them); ``singular`` (:func:`pinlocal.singular_part.singular_part`,
+    a rank test, not an analysis) is computed when not given.  With the ``analysis`` the motions
+    rest on, the curves are checked against its ``components`` (:func:`components_note`).
     """
     m = mech.substituted() if mech.parameters else mech
     q0 = m.configuration(q)
     m.require_closed(q0)
     if motions is None:
-        motions = candidate_motions(m, q0)
+        raise TypeError("pass motions=pinlocal.motions.candidate_motions(mech, q): the picture draws results")
     if singular is None:
         singular = singular_part(m, q0)
     N = motions.kernel

@@ -54,15 +54,14 @@ import numpy as np
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
-from ..motions import MotionSet, candidate_motions
+from ..motions import MotionSet
 from ..singular_part import SingularPart
 from . import primitives as pr
 from .geometry import (LinkageGeometry, bar_radius, body_placements, joint_lines, joint_points, linkage_geometry,
                        robot_visuals, view_direction)
-from .picture import scene_picture
 from .groups import MotionGroup, joint_labels, label_key, point_kind, scene_plan
 
-__all__ = ["build_scene", "scene_html", "scene_iframe", "network_references", "show_command", "SceneInfo"]
+__all__ = ["build_scene", "scene_html", "scene_iframe", "network_references", "serve_scene", "SceneInfo"]
 
 # the linkage at q0 in quiet tones, so that the coloured copy of the shown curve stands out
 _BODY_COLORS = [0xb8c4d0, 0xc8bca8, 0xb4c8b8, 0xc4b8c8, 0xd0c8b0]
@@ -439,42 +438,11 @@ def scene_iframe(mech: Mechanism, q: Sequence[float] | None = None, motions: Mot
             'border:1px solid #ddd" sandbox="allow-scripts"></iframe>')
 
 
-def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
-    """``pinlocal show MODEL [--html OUT.html] [--png OUT.png] [--order N] [--steps K] [--step H] [--at Q]``."""
-    steps = getattr(args, "steps", None) or 30
-    step = getattr(args, "step", None) or 0.025
-    if steps < 1 or not step > 0:
-        raise ModelError(f"{args.model}: --steps must be >= 1 and --step > 0")
-    out = None
-    if getattr(args, "html", None):
-        try:   # refuse an unwritable page before the tracing, not after it
-            out = open(args.html, "w", encoding="utf-8")
-        except OSError as exc:
-            raise ModelError(f"--html {args.html}: {exc.strerror}") from None
-    png = getattr(args, "png", None)
-    if png:
-        if os.path.splitext(png)[1].lower() not in (".png", ".svg"):
-            raise ModelError(f"--png {png}: expected a .png or .svg file name")
-        try:
-            open(png, "ab").close()
-        except OSError as exc:
-            raise ModelError(f"--png {png}: {exc.strerror}") from None
-    motions = candidate_motions(mech, q, order=getattr(args, "order", None), tol=getattr(args, "tol", None),
-                                steps=steps, step_size=step)
-    motions, decorate = _with_actuation(mech, q, motions, args, steps, step)
-    for mo in motions.motions:
-        worst = float(np.max(mo.residuals))
-        print(f"{mo.label}: {len(mo.q) - 1} steps, closure residual <= {worst:.1e}"
-              f"{'' if mo.complete else ' (stopped early)'}", file=sys.stderr)
-    if png:
-        scene_picture(mech, png, q, motions)
-        print(png)
-    if out is not None:
-        with out:
-            out.write(scene_html(mech, q, motions, decorate=decorate))
-        print(args.html)
-    if png or out is not None:
-        return 0
+def serve_scene(mech: Mechanism, q: Sequence[float] | None, motions: MotionSet, decorate=None) -> None:
+    """Serve :func:`build_scene` in a local meshcat server until Ctrl-C / SIGTERM (prints the URL on stdout).
+
+    ``decorate(vis, info)``, optional, draws more layers (e.g. the actuation) and returns legend rows.
+    """
     with _visualizer() as vis:
         info = build_scene(vis, mech, q, motions)
         rows = decorate(vis, info)[0] if decorate is not None else []
@@ -493,28 +461,6 @@ def show_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
             pass
         finally:
             signal.signal(signal.SIGTERM, previous)
-    return 0
-
-
-def _with_actuation(mech: Mechanism, q, motions: MotionSet, args, steps: int, step: float):
-    """With inputs known (``--inputs``, name_mot, TOML actuated): the finite type-II motion added to
-    the curves, and the actuation layer (:func:`pinlocal.viz.actuation_scene.draw_actuation`) to draw."""
-    from dataclasses import replace
-    from ..actuation import actuation_analysis, self_motions
-    from ..analysis import analyze
-    from .actuation_scene import draw_actuation
-    split = (lambda t: None if t is None else [x.strip() for x in t.split(",") if x.strip()])
-    inputs, outputs = split(getattr(args, "inputs", None)), split(getattr(args, "outputs", None))
-    if inputs is None and not mech.actuated:
-        return motions, None
-    a = analyze(mech, q=q, order=getattr(args, "order", None), tol=getattr(args, "tol", None), with_strata=False)
-    act = actuation_analysis(a, inputs, outputs)
-    if act is None:
-        return motions, None
-    extra = self_motions(act, steps=steps, step_size=step)
-    if extra:        # the self-motion first: it is the curve shown when the page opens
-        motions = replace(motions, motions=extra + list(motions.motions))
-    return motions, (lambda vis, info: draw_actuation(vis, mech, q, act, info.view))
 
 
 def _interrupt(signum, frame):  # pragma: no cover - runs in the serving process

@@ -25,7 +25,6 @@ from __future__ import annotations
 import os
 import re
 import textwrap
-import sys
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -33,10 +32,11 @@ import numpy as np
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
-from ..motions import (LoopClosure, TruncatedSystem, candidate_motions, half_branch_starts, trace)
+from ..continuation import LoopClosure, TruncatedSystem, half_branch_starts, trace
+from ..motions import MotionSet
 
 __all__ = ["Curve", "Section", "section_curves", "draw_section", "section_figure", "curve_pairs", "tangent_ray",
-           "draw_configurations", "parse_vars", "plot_command"]
+           "draw_configurations", "parse_vars"]
 
 _COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#bcbd22"]
 
@@ -92,27 +92,21 @@ def parse_vars(text: str, mech: Mechanism) -> tuple[int, int]:
     return out[0], out[1]
 
 
-def _default_order(mech: Mechanism, q) -> tuple[int, str]:
-    try:
-        from ..analysis import analyze
-    except ImportError:
-        return 2, ""
-    try:
-        a = analyze(mech, q=q)
-    except Exception:   # noqa: BLE001 - the plot does not depend on the analysis succeeding
-        return 2, ""
-    return int(getattr(a, "approximation_order", 2) or 2), ""
-
-
 def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[float] | None = None, *,
-                   order: int | None = None, window: float = 0.6, step_size: float | None = None,
-                   max_steps: int = 400, tol: float | None = None) -> Section:
+                   motions: MotionSet, order: int | None = None, window: float = 0.6,
+                   step_size: float | None = None, max_steps: int = 400, tol: float | None = None) -> Section:
     """Trace the half-branches of V and of V^order from q0 until they leave the plotted window.
 
     Parameters
     ----------
     variables : (int, int)
         0-based joint indices of the projection plane.
+    motions : MotionSet
+        The candidate motions at ``q`` (:func:`pinlocal.motions.candidate_motions`, e.g. with
+        ``steps=0``): their first points start the curves of V.  The plot does not run the analysis.
+    order : int, optional
+        ``nu`` of the plotted ``V^nu`` (default: the approximation order of the analysis the
+        motions rest on, else 2).
     window : float
         Half-width of the square window in the two variables; tracing stops when a
         curve leaves it (or after ``max_steps`` points, or at ``|x| > 6 window``).
@@ -127,7 +121,7 @@ def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[floa
     a, b = variables
     h = step_size if step_size is not None else window / 60
     if order is None:
-        order, _ = _default_order(m, q)
+        order = int(motions.analysis.approximation_order) if motions.analysis is not None else 2
 
     def inside(x: np.ndarray) -> bool:
         return max(abs(x[a]), abs(x[b])) <= window and float(np.linalg.norm(x)) <= 6 * window
@@ -135,7 +129,7 @@ def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[floa
     curves: list[Curve] = []
     # V's half-branches come from the analysis at the order it needs (the plotted
     # V^order may be too low to separate them, e.g. the double-Watt at order 2)
-    ms = candidate_motions(m, q, order=None, tol=tol, steps=0, step_size=h)
+    ms = motions
     true = LoopClosure.at(m, q)
     note = ms.note
     for mo in ms.motions:
@@ -343,23 +337,3 @@ def draw_configurations(mech: Mechanism, configurations: Sequence[np.ndarray], l
     if title:
         fig.suptitle(title, fontsize=9)
     return save_figure(fig, out)
-
-
-def plot_command(mech: Mechanism, args, q: Sequence[float] | None) -> int:
-    """``pinlocal plot MODEL --vars x1,x5 [--order N] [--window R] --out FIG.png|svg``."""
-    variables = parse_vars(args.vars, mech)
-    window = getattr(args, "window", None) or 0.6
-    if not window > 0:
-        raise ModelError(f"--window {window}: must be positive")
-    if os.path.splitext(args.out)[1].lower() not in (".png", ".svg"):
-        raise ModelError(f"--out {args.out}: expected a .png or .svg file name")
-    sec = section_curves(mech, variables, q, order=getattr(args, "order", None), window=window,
-                         tol=getattr(args, "tol", None))
-    for c in sec.curves:
-        print(f"{c.kind} {c.label}: {len(c.x) - 1} points, residual <= {float(np.max(c.residuals)):.1e}",
-              file=sys.stderr)
-    if sec.note:
-        print(f"note: {sec.note}", file=sys.stderr)
-    draw_section(sec, mech, args.out)
-    print(args.out)
-    return 0
