@@ -204,7 +204,7 @@ def test_section_rays_match_their_curves_and_colours_do_not_repeat(name, variabl
     from pinlocal.viz.plots import curve_pairs, section_curves, section_figure, tangent_ray
     m = _model(name)
     R = 0.3
-    sec = section_curves(m, variables, order=2, window=R)
+    sec = section_curves(m, variables, motions=candidate_motions(m, steps=0, step_size=R / 60), order=2, window=R)
     V = sec.of_kind("V")
     rays = 0
     for c in V:
