@@ -313,6 +313,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
         d_max = max_rank_float(mech, tol)
     d_max = max(d_max, first.rank)
     notes: list[str] = []
+    notes.extend(mech.notes)          # what the loader changed (floating axes normalised)
     free = free_joints(mech)
     if free:
         notes.append(f"joint(s) {', '.join(one_line(f) for f in free)} lie in no loop: serial joints that move "

@@ -155,6 +155,9 @@ class Mechanism:
         Robots read from URDF/MJCF/Pinocchio: a :class:`pinlocal.io.pinocchio.RobotModel`
         holding the ``pin.Model``, the closures and the map from the joint
         variables to Pinocchio's configuration vector.  Not compared.
+    notes : tuple of str
+        What the loader changed in the input (floating axes normalised), repeated in the
+        ``notes`` of every analysis.
     """
 
     name: str
@@ -170,6 +173,7 @@ class Mechanism:
     robot: object | None = field(default=None, compare=False, repr=False)
     mimics: tuple[Mimic, ...] = ()
     limits: tuple = ()
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for l in self.loops:

@@ -409,6 +409,14 @@ def test_float_axis_within_tolerance_is_normalised(tmp_path, axis):
     assert abs(np.linalg.norm(w) - 1.0) < 1e-15
     given = np.array(json.loads(axis))
     assert np.allclose(w, given / np.linalg.norm(given), atol=1e-15)
+    # and the analysis says so (a note, not a silent change)
+    notes = pinlocal.analyze(m).notes
+    assert any("joint 'c'.axis: floating axis normalised" in n and "1e-06" in n for n in notes), notes
+
+
+def test_unit_float_axis_gets_no_normalisation_note(tmp_path):
+    m = pinlocal.load(_toml(tmp_path, ac="[0.0, 0.0, 1.0]"))
+    assert not any("normalised" in n for n in pinlocal.analyze(m).notes)
 
 
 @pytest.mark.parametrize("axis, needles", [

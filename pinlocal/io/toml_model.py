@@ -86,7 +86,14 @@ def _unit_scale(axis: list[sp.Expr], where: str) -> sp.Expr:
     return sp.Float(1.0 / norm)
 
 
-def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str) -> list[sp.Expr]:
+def _normalised(scale: sp.Expr, where: str, notes: list) -> None:
+    """Record that a floating axis was rescaled by ``scale`` (a note of every analysis of the model)."""
+    if float(scale) != 1.0:       # not a rank decision: did normalising change any digit
+        notes.append(f"{where}: floating axis normalised (|axis| was {1.0 / float(scale):.12g}; "
+                     f"accepted within {AXIS_UNIT_TOL:g} of unit length)")
+
+
+def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str, notes: list) -> list[sp.Expr]:
     """The reference screw of one ``[[joint]]`` table (``screw`` or ``axis``/``point``/``pitch``), unit-normalised."""
     if "screw" in jr:
         if "axis" in jr or "point" in jr or "pitch" in jr:
@@ -101,6 +108,7 @@ def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str) -> list[sp.Exp
         else:
             scale = _unit_scale(w, f"{where}.screw")
         if scale != 1:
+            _normalised(scale, f"{where}.screw", notes)
             screw = [sp.expand(e * scale) for e in screw]
     else:
         if "axis" not in jr:
@@ -108,6 +116,7 @@ def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str) -> list[sp.Exp
         axis = _vector(jr["axis"], symbols, f"{where}.axis")
         scale = _unit_scale(axis, f"{where}.axis")
         if scale != 1:
+            _normalised(scale, f"{where}.axis", notes)
             axis = [e * scale for e in axis]
         if jtype == "prismatic":
             if "pitch" in jr:
@@ -168,6 +177,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     if not isinstance(joints_raw, list) or not joints_raw:
         raise ModelError(f"{source}: joint: at least one [[joint]] table is required")
     joints: list[Joint] = []
+    notes: list[str] = []
     names: list[str] = []
     actuated: list[str] = []
     for k, jr in enumerate(joints_raw):
@@ -189,7 +199,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         jtype = jr.get("type", "revolute")
         if jtype not in JOINT_TYPES:
             raise ModelError(f"{where}.type: '{jtype}' is not one of {', '.join(JOINT_TYPES)}")
-        screw = _joint_screw(jr, jtype, symbols, where)
+        screw = _joint_screw(jr, jtype, symbols, where, notes)
         bodies = jr.get("bodies")
         if bodies is not None:
             if (not isinstance(bodies, list) or len(bodies) != 2
@@ -251,4 +261,5 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
 
     return Mechanism(name=name, joints=tuple(joints), loops=tuple(loops),
                      parameters=tuple(symbols), parameter_values=values,
-                     description=str(description), source=source, actuated=tuple(actuated))
+                     description=str(description), source=source, actuated=tuple(actuated),
+                     notes=tuple(notes))
