@@ -243,7 +243,8 @@ def nearby_points(a: Analysis, count: int = _SAMPLES, radius: float = _RADIUS, s
             xp = a.branches[k % len(a.branches)].predict(r)
         else:
             u = rng.standard_normal(red.d)
-            xp = a.units.to_model(red.x_at(r * u / np.linalg.norm(u)))   # the reduction is dimensionless
+            u *= r / max(float(np.linalg.norm(red.kernel @ u)), 1e-300)    # |x| ~ r (the kernel basis is not unit)
+            xp = a.units.to_model(red.x_at(u))                              # the reduction is dimensionless
         x, _, ok = correct(system, xp)
         nx = float(np.linalg.norm(a.units.to_dimensionless(x)))      # rad, characteristic lengths
         if ok and 0.05 * radius < nx < 5 * radius:

@@ -450,3 +450,14 @@ def test_aligned_distal_links_are_shaky_type_II(O1, O2, A1, A2, t):
     act = analyze(m).actuation
     assert act.type_II and act.at.passive == 1 and act.generic.passive == 0
     assert act.locked.finite is False and act.locked.rigidity_order == 2
+
+
+def test_generic_values_sampled_on_a_large_robot():
+    """Stewart-Gough (36 joints, 6 legs UPS): 6 nearby points found (the kernel basis of the reduction is
+    not unit: the predictors are scaled to the sampling radius); no idle motion (no rod spin in UPS legs)."""
+    m = pinlocal.load(pinlocal.model_path("stewart_gough"))
+    legs = [j.name for j in m.joints if j.type == "prismatic"]
+    act = analyze(m, inputs=legs, outputs=["platform"]).actuation
+    assert act.samples == 6 and not act.notes
+    assert (act.generic.passive, act.generic.idle, act.generic.output_mobility) == (0, 0, 6)
+    assert act.type_I is False and act.type_II is False
