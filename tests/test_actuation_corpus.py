@@ -158,7 +158,7 @@ def test_corpus_five_bar_constructed_singularities(kind):
 
 def test_corpus_delta_constructed_type_II_overlapping_rods():
     """Delta: main 5-bar O1 A1 P A2 O2 (cranks 0.04, connecting rods 0.06, |O1 O2| = 0.02); the
-    transmission (parallelogram on rod2) and the effector (parallelogram on connecting_rod2) translate.
+    transmission (4-bar on rod2) and the effector (4-bar on connecting_rod2) follow by circle intersections.
     The rods can only align folded (|A1 A2| = 0.12 is out of reach): A1 = A2, the two connecting rods
     overlap, and with the motors locked the effector swings about A1 = A2: a finite self-motion."""
     P = Planar(_robot("robot_delta"))
@@ -167,20 +167,28 @@ def test_corpus_delta_constructed_type_II_overlapping_rods():
     assert abs(l1 - l2) < 1e-12 and r1 + r2 + float(np.linalg.norm(O1 - O2)) < l1 + l2
     An = _circles(O1, r1, O2, r2, 1 if _cross(O2 - O1, A2 - O1) > 0 else -1)
     En = An + l2 * (E - A2) / np.linalg.norm(E - A2)
-    d2 = _angle(An - O2) - _angle(A2 - O2)
-    dc2 = _angle(En - An) - _angle(E - A2)
-    rot = {"rod1": _angle(An - O1) - _angle(A1 - O1), "rod2": d2, "transmission_rod": d2,
-           "connecting_rod1": _angle(En - An) - _angle(E - A1), "connecting_rod2": dc2,
-           "transmission_connecting_rod": dc2}
+    # the transmission chain by circle intersections, each on the side it is on at q0 (any assembly mode)
+    T1, T2, T3, E3 = (P.point(f) for f in ("free1_rod3", "free2_rod3", "free3_rod3", "closedloop3_A"))
+
+    def follow(c1, c1n, x, c2, c2n):
+        """New position of point x, rigidly at its distances from c1 and c2, given their new positions."""
+        side = 1 if _cross(c2 - c1, x - c1) > 0 else -1
+        return _circles(c1n, float(np.linalg.norm(x - c1)), c2n, float(np.linalg.norm(x - c2)), side)
+
+    def rot2(t):
+        return np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    T2n = follow(T1, T1, T2, A2, An)
+    d_tr = _angle(An - T2n) - _angle(A2 - T2)
+    T3n = T2n + rot2(d_tr) @ (T3 - T2)
+    E3n = follow(T3, T3n, E3, E, En)
+    rot = {"rod1": _angle(An - O1) - _angle(A1 - O1), "rod2": _angle(An - O2) - _angle(A2 - O2),
+           "connecting_rod1": _angle(En - An) - _angle(E - A1), "connecting_rod2": _angle(En - An) - _angle(E - A2),
+           "transmission_rod": _angle(T2n - T1) - _angle(T2 - T1), "transmission": d_tr,
+           "transmission_connecting_rod": _angle(E3n - T3n) - _angle(E3 - T3),
+           "effector": _angle(E3n - En) - _angle(E3 - E)}
     q = P.configuration(rot)
     m = P.m
-    # the main 5-bar is now exactly at the overlap; the transmission chain follows it (exactly so when the
-    # assembly landed in the parallelogram modes, by Newton with the main 5-bar held otherwise)
-    main = ["mot1_rod1", "free1_rod1", "free2_rod1", "mot1_rod2", "free1_rod2"]
-    q = np.array(assemble(m, q, hold=main, rebase_spherical=False).configuration(None))
     assert m.closure_residual(q) < 1e-12
-    Pn = (P.point("free1_rod1", q), P.point("free1_rod2", q), P.point("free2_rod1", q))
-    assert np.linalg.norm(Pn[0] - Pn[1]) < 1e-12 and abs(np.linalg.norm(Pn[2] - Pn[0]) - l1) < 1e-12
     motors = ("mot1_rod1", "mot1_rod2")
     assert P.constrained_kernel(P.q0, motors, "effector") == (3, 0)
     assert P.constrained_kernel(q, motors, "effector") == (4, 1)
