@@ -62,6 +62,11 @@ class TangentCone:
     sequence: list
     full: bool
 
+    @property
+    def stable_from(self) -> int:
+        """``kappa``: the sequence ``K^i`` (seed eq. Ki) is constant from ``i = kappa`` on (same as ``order``)."""
+        return self.order
+
 
 def tangent_cone(reduction: Reduction, g: Germ) -> TangentCone:
     """Assemble ``C^K V`` from a reduction and the germ of its bifurcation equations (module docstring)."""

@@ -101,21 +101,22 @@ def germ(equations_in_u: Sequence[Any], d: int, order: int, exact: bool,
 def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> Germ:
     """Dispatch on ``d`` and the lowest order ``m_min`` (module docstring, 3). eqs: ``{exponents: coeff}``."""
     if d == 0:
-        return Germ(0, [], "isolated", order, None, [], 1, 0, 0)
+        return Germ.isolated(0, order)
     if not eqs:
         hb = []
         if d == 1:
             hb = [HalfBranch(np.array([1.0]), True, 1, np.array([[0.0, 1.0]])),
                   HalfBranch(np.array([-1.0]), True, 1, np.array([[0.0, -1.0]]))]
-        return Germ(d, hb, "regular", order, None, [], 1, d, d)
+        return Germ.regular(d, order, half_branches=hb)
     mins = [min(sum(m) for m in e) for e in eqs]
     m_min = min(mins)
     if m_min == 0:
-        return Germ(0, [], "isolated", order, 0, [], 1, 0, d)    # 0 is not even a solution
+        return Germ.isolated(d, order, min_order=0)    # 0 is not even a solution
     if m_min == 1:
         return _eliminate(eqs, d, order, exact, tols)
     if d == 1:
-        return Germ(0, [], "isolated", order, m_min, [ConeLine(np.array([1.0]), (1,), m_min)], m_min, 0, 1)
+        return Germ.isolated(1, order, min_order=m_min, cone_lines=[ConeLine(np.array([1.0]), (1,), m_min)],
+                             cone_order=m_min)
     if d == 2:
         return _germ2(eqs, order, exact, tols, m_min)
     split = split_germ(eqs, d, order, exact, tols, lambda sub, k: _germ(sub, k, order, exact, tols))
@@ -150,7 +151,7 @@ def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerance
     free = [i for i in range(d) if i not in piv]
     d2 = d - rho
     if d2 == 0:      # every coordinate is eliminated: the linear parts alone make 0 isolated
-        return Germ(0, [], "isolated", order, 1, [], 1, 0, d, sequence=[(1, 0)])
+        return Germ.isolated(d, order, min_order=1, sequence=[(1, 0)])
     R = QSeriesRing(d2, order) if exact else FSeriesRing(d2, order)
     if exact:
         Mi = flint.fmpq_mat([[to_fmpq(lin[a][b]) for b in piv] for a in rows]).inv()

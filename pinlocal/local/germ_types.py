@@ -8,12 +8,15 @@ with a set of equations, ``Tolerances.membership``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from ..tolerances import Tolerances
 
-__all__ = ["HalfBranch", "ConeLine", "Germ"]
+__all__ = ["HalfBranch", "ConeLine", "Germ", "GermType"]
+
+GermType = Literal["isolated", "regular", "bifurcation", "cusp", "singular"]
 
 
 @dataclass(frozen=True)
@@ -85,7 +88,7 @@ class Germ:
 
     local_dimension: int
     half_branches: list
-    type: str
+    type: GermType
     order: int
     min_order: int | None
     cone_lines: list
@@ -93,6 +96,17 @@ class Germ:
     cone_dimension: int
     d: int
     sequence: list | None = None
+
+    @classmethod
+    def isolated(cls, d: int, order: int, *, min_order: int | None = None, cone_lines: list | None = None,
+                 cone_order: int = 1, sequence: list | None = None) -> "Germ":
+        """``{g = 0} = {0}`` near 0 in ``R^d`` (real local dimension 0)."""
+        return cls(0, [], "isolated", order, min_order, list(cone_lines or []), cone_order, 0, d, sequence)
+
+    @classmethod
+    def regular(cls, d: int, order: int, *, half_branches: list | None = None) -> "Germ":
+        """The equations vanish to ``order``: ``R^d`` itself (a smooth germ of dimension ``d``)."""
+        return cls(d, list(half_branches or []), "regular", order, None, [], 1, d, d)
 
 
 def _series_mul(a: np.ndarray, b: np.ndarray, L: int) -> np.ndarray:

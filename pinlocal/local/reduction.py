@@ -132,10 +132,16 @@ class Reduction:
     _xs: list = field(repr=False, default_factory=list)      # internal graded series (ring elements)
     _ring: Any = field(repr=False, default=None)
     _scale: dict = field(repr=False, default_factory=dict)
+    _compose_cache: dict = field(repr=False, compare=False, default_factory=dict)
 
     @property
     def n(self) -> int:
         return self.mechanism.n
+
+    @property
+    def bifurcation_equations(self) -> list:
+        """The bifurcation equations ``g(u) = xi_rest(x(u))`` (the seed's reduced system; same as ``g``)."""
+        return self.g
 
     def ring(self, order: int | None = None) -> Any:
         """A truncated-series ring in ``u`` (``QSeriesRing`` / ``FSeriesRing``) of degree ``order``."""
@@ -159,10 +165,11 @@ class Reduction:
         fmpq_mpoly in ``u1..ud`` (exact reduction) or FPoly in ``d`` variables, truncated at ``order``.
         """
         K = self.order if order is None else min(order, self.order)
-        R = self.ring(K)
-        terms = poly_dict(series_in_x, self.n)
-        xs = [_rewrap(x, R) for x in self._xs]
-        acc = compose_terms(terms, xs, R)
+        if K not in self._compose_cache:       # ring, x(u) and its monomials, shared by all calls
+            R = self.ring(K)
+            self._compose_cache[K] = (R, [_rewrap(x, R) for x in self._xs], {})
+        R, xs, monomials = self._compose_cache[K]
+        acc = compose_terms(poly_dict(series_in_x, self.n), xs, R, monomials)
         return export(acc, R)
 
     def x_at(self, u: np.ndarray) -> np.ndarray:

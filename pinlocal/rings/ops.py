@@ -12,7 +12,7 @@ Examples
 >>> x1, x2, L = ctx.gens()
 >>> ops = PolyOps(True, 2, ctx, nparams=1, K=2)
 >>> str(ops.mul(x1 + L, x1 * x2 + x2))
-'x1*x2 + x2*L + x1*x2*L'
+'x1*x2*L + x1*x2 + x2*L'
 >>> str(ops.without_constant(x1 + L)), ops.constant_value(x1 + L)
 ('x1', None)
 >>> f = PolyOps(False, 2, K=1)

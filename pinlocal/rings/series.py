@@ -328,28 +328,40 @@ def poly_dict(p: Any, nvars: int) -> dict:
     raise TypeError(f"unsupported polynomial type {type(p).__name__}")
 
 
-def compose_terms(terms: dict, xs: Sequence[Any], R: Any) -> Any:
-    """``sum_a c_a prod_i xs[i]^a_i`` in the truncated ring ``R`` (powers cached)."""
-    cache: dict[tuple[int, int], Any] = {}
+def compose_terms(terms: dict, xs: Sequence[Any], R: Any, monomials: dict | None = None) -> Any:
+    """``sum_a c_a prod_i xs[i]^a_i`` in the truncated ring ``R``.
 
-    def power(i: int, e: int) -> Any:
-        if e == 0:
-            return 1
-        if e == 1:
-            return xs[i]
-        key = (i, e)
-        if key not in cache:
-            cache[key] = power(i, e - 1) * xs[i]
-        return cache[key]
+    Every monomial ``prod_i xs[i]^a_i`` is formed once, from the monomial with one factor less
+    (``monomials`` caches them; pass the same dict to calls with the same ``xs`` and ``R`` to
+    share the products between calls).
+    """
+    cache: dict = {} if monomials is None else monomials
+
+    def mono(mon: tuple) -> Any:
+        hit = cache.get(mon)
+        if hit is not None:
+            return hit
+        i = max(k for k, e in enumerate(mon) if e)
+        lower = mon[:i] + (mon[i] - 1,) + mon[i + 1:]
+        if not any(lower):
+            val = xs[i]
+        else:
+            p = mono(lower)
+            val = 0 if is_zero(p) else p * xs[i]
+        cache[mon] = val
+        return val
 
     acc: Any = 0
     for mon, c in terms.items():
-        t: Any = R.constant(c) if R.exact else float(c)
-        for i, e in enumerate(mon):
-            if e:
-                t = t * power(i, e)
-                if is_zero(t):
-                    break
+        mon = tuple(mon)
+        c = R.constant(c) if R.exact else float(c)
+        if not any(mon):
+            t: Any = c
+        else:
+            m = mono(mon)
+            if is_zero(m):
+                continue
+            t = m * c
         if not is_zero(t):
             acc = acc + t
     return acc

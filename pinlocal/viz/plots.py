@@ -134,7 +134,7 @@ def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[floa
     note = ms.note
     for mo in ms.motions:
         # the motion's own first point (on V, from its predictor) starts the long trace
-        pred = _predictor_from(mo, true, h)
+        pred = _predictor_from(mo)
         tr = trace(true, pred, steps=max_steps, step_size=h, inside=inside)
         curves.append(Curve("V", mo.label, tr.x, tr.residuals, tr.complete, mo.tangent))
     trunc = TruncatedSystem.from_mechanism(m, order, q)
@@ -151,7 +151,7 @@ def section_curves(mech: Mechanism, variables: tuple[int, int], q: Sequence[floa
     return Section(m.name, (a, b), labels, order, window, curves, note)
 
 
-def _predictor_from(motion, system, h):
+def _predictor_from(motion):
     """A predictor ``s -> x`` reproducing a motion's start: its first traced point when it has one."""
     if len(motion.q) > 1:
         p = motion.q[1] - motion.q[0]
