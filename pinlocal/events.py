@@ -294,20 +294,19 @@ def newton_extended(tracker, monitors: Monitors, name: str, q: np.ndarray, t: fl
     return q, t, False
 
 
-def locate_fold(tracker, monitors: Monitors, q_a: np.ndarray, t_a: float, t_max: float
-                ) -> Located | None:
+def locate_fold(tracker, monitors: Monitors, q_a: np.ndarray, t_a: float, t_max: float,
+                R: np.ndarray) -> Located | None:
     """The turning point of the drive ahead of ``(q_a, t_a)``: :func:`newton_extended` on ``"drive"``.
 
-    Returns it when Newton converges with ``t_a - 1e-6 <= t <= t_max``.
+    ``R`` (c x rho): the drive monitor's leading right singular vectors at the last regular point (the
+    generic kernel -- idle motions with the driven joints fixed -- removed).  Returns the fold when
+    Newton converges with ``t_a - 1e-6 <= t <= t_max``.
     """
-    M = monitors.matrices(tracker.system, q_a)["drive"]
-    R = np.eye(M.shape[1])
+    R = frames(monitors.matrices(tracker.system, q_a)["drive"], R.shape[1])[1]
     q, t, ok = newton_extended(tracker, monitors, "drive", q_a, t_a, R, (t_a, t_max))
     if not ok:
         return None
     q, ok = tracker.close_at(q, tracker.drive.at(t))
     if not ok:
         return None
-    M = monitors.matrices(tracker.system, q)["drive"]
-    return Located(t, q, "drive", float(np.linalg.svd(M, compute_uv=False)[-1]) /
-                   max(float(np.linalg.norm(M, 2)), 1e-300), True)
+    return Located(t, q, "drive", sigma_restricted(monitors.matrices(tracker.system, q)["drive"], R), True)

@@ -248,7 +248,9 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
     choices = list(branch)
     stopped = None
     sample_q: dict[int, np.ndarray] = {}     # samples passed while leaving a bifurcation
-    watch = [k for k in monitors.names if k != "drive" and not (k == "passive" and set(in_idx) == set(drive.joints))]
+    # "drive" is not watched for sign changes: a fold is met by the step control (no step ahead);
+    # "passive" is, also when the inputs are driven: a type II crossed without turning (self-motion)
+    watch = [k for k in monitors.names if k != "drive"]
     samples = range(1, drive.samples)
     for i in (progress(samples, desc="scan") if show_progress else samples):
         h = 1.0
@@ -427,7 +429,7 @@ def _leave_along(tracker, branch, loc: Located, t_next: float):
 
 def _turning(tracker, monitors, st, i, events, analyse, tol) -> dict:
     """No acceptable step ahead: locate the fold of the drive, record it, and stop."""
-    loc = locate_fold(tracker, monitors, st.q, st.t, float(i))
+    loc = locate_fold(tracker, monitors, st.q, st.t, float(i), st.frames["drive"][1])
     if loc is None:
         return {"t": float(st.t), "reason": "continuation failed: no acceptable step (corrector does not "
                                             "converge on the branch followed)"}
