@@ -35,7 +35,7 @@ from .linalg import rank_and_singular_values
 from .mechanism import Mechanism
 
 __all__ = ["characteristic_length", "Monitors", "numerical_rank", "frames", "tau", "locate_rank_drop",
-           "locate_fold", "newton_extended"]
+           "locate_fold", "locate_dip", "newton_extended"]
 
 T_TOL = 1e-9                 # required accuracy of located events in the path parameter
 
@@ -292,6 +292,79 @@ def newton_extended(tracker, monitors: Monitors, name: str, q: np.ndarray, t: fl
         if abs(step[n]) < 1e-2 * T_TOL and float(np.max(np.abs(system.residual(q)))) < 1e-12 * scale:
             return q, t, True
     return q, t, False
+
+
+def _golden_min(f, a: float, b: float, tol: float) -> tuple[float, float, object]:
+    """Golden-section minimum of ``f(t) -> (value, payload)`` on ``[a, b]``: ``(t, value, payload)``."""
+    g = (np.sqrt(5) - 1) / 2
+    c, d = b - g * (b - a), a + g * (b - a)
+    (fc, pc), (fd, pd) = f(c), f(d)
+    while b - a > tol:
+        if fc < fd:
+            b, d, fd, pd = d, c, fc, pc
+            c = b - g * (b - a)
+            fc, pc = f(c)
+        else:
+            a, c, fc, pc = c, d, fd, pd
+            d = a + g * (b - a)
+            fd, pd = f(d)
+    return (c, fc, pc) if fc < fd else (d, fd, pd)
+
+
+def locate_dip(tracker, monitors: Monitors, name: str, segments: Sequence[tuple], rho: int,
+               at: tuple[float, np.ndarray] | None = None, base: tuple[float, np.ndarray] | None = None
+               ) -> Located | None:
+    """A rank drop at a local minimum of ``sigma_rho`` without a sign change of the test function.
+
+    (A double zero, two singular values vanishing together, or a self-motion.)  ``segments``:
+    ``(pred, lo, hi)``, the bracket (its ends); ``at = (t, q)``: the accepted point of the dip, used
+    directly when its rank is already deficient, else the start of :func:`newton_extended`; ``base``:
+    the path point before the bracket, from which a golden-section search of ``sigma_rho / sigma_1``
+    continues the path (step-controlled) when Newton does not converge.  Reported only when the
+    numerical rank at the point is below ``rho``.
+    """
+    system = tracker.system
+
+    def sigma(q: np.ndarray) -> float:
+        _, s = numerical_rank(monitors.matrices(system, q)[name], monitors.tol)
+        return float(s[rho - 1] / s[0]) if s.size >= rho and s[0] > 0 else 0.0
+
+    best = (np.inf, None, None)
+    lo = min(sg[1] for sg in segments)
+    hi = max(sg[2] for sg in segments)
+    if at is not None and sigma(at[1]) <= 10 * monitors.tol:
+        best = (sigma(at[1]), at[0], at[1])
+    elif at is not None:
+        # Newton on the rank-deficiency system straight from the accepted point of the dip (on the
+        # path): near a self-motion the corrector alone may slide off the path
+        R = frames(monitors.matrices(system, at[1])[name], rho)[1]
+        qe, te, ok = newton_extended(tracker, monitors, name, at[1], at[0], R, (lo, hi))
+        if ok and sigma(qe) <= 10 * monitors.tol:
+            best = (sigma(qe), te, qe)
+    if best[2] is None and base is not None:
+        # points of the path by the step-controlled continuation from the dip's left neighbour (a
+        # bare predictor + corrector may slide along a near self-motion, off the path)
+        t_base, q_base = base
+
+        def f(t: float):
+            pts, status = tracker.step(q_base, t_base, t, None)
+            if status != "ok" or not pts:
+                return np.inf, None
+            return sigma(pts[-1][1]), pts[-1][1]
+        t, val, q = _golden_min(f, lo, hi, T_TOL)
+        if q is not None:
+            best = (val, t, q)
+    val, t, q = best
+    if q is None or val > 1e-3:
+        return None
+    R = frames(monitors.matrices(system, q)[name], rho)[1]
+    qe, te, ok = newton_extended(tracker, monitors, name, q, t, R, (lo, hi))
+    if ok and sigma(qe) <= sigma(q):
+        q, t = qe, te
+    M = monitors.matrices(system, q)[name]
+    if numerical_rank(M, monitors.tol)[0] >= rho:
+        return None
+    return Located(t, q, name, sigma_restricted(M, R), ok)
 
 
 def locate_fold(tracker, monitors: Monitors, q_a: np.ndarray, t_a: float, t_max: float,

@@ -32,7 +32,7 @@ import numpy as np
 from .actuation import analyze
 from .analysis import analysis_json
 from .errors import ModelError, UnsupportedError
-from .events import Located, Monitors, frames, locate_fold, locate_rank_drop, numerical_rank, tau
+from .events import Located, Monitors, frames, locate_dip, locate_fold, locate_rank_drop, numerical_rank, tau
 from .mechanism import Mechanism
 from .scan_path import Drive, PathTracker
 
@@ -189,6 +189,7 @@ class _State:
     generic: dict
     frames: dict
     prev_dir: np.ndarray | None = None
+    history: list = field(default_factory=list)     # last accepted points: (t, q, {monitor: sigma_rho})
 
 
 def _sigma_rel(rank_sv: tuple[int, np.ndarray], rho: int) -> float:
@@ -242,6 +243,7 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
     mats = monitors.matrices(system, q)
     generic = {k: max(r[0], 0) for k, r in ranks.items()}
     st = _State(0.0, q, generic, {k: frames(mats[k], generic[k]) for k in mats})
+    st.history = [(0.0, q, {k: _sigma_rel(ranks[k], generic[k]) for k in ranks})]
     T, Q, sJ, sP, res = [0.0], [q], [_sigma_rel(ranks["J"], generic["J"])], \
         [_sigma_rel(ranks["passive"], generic["passive"])], [tracker.residual(q)]
     events: list[ScanEvent] = []
@@ -272,6 +274,7 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
                     if q_sample is not None:
                         sample_q[i] = q_sample
                     st.prev_dir = d
+                    st.history = []
                     st.t, st.q = tn, qn
                     _refresh(monitors, system, st)
                     h = min(1.0, max(i - tn, 1e-3))
@@ -319,6 +322,7 @@ def _check_step(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarr
         loc = locate_rank_drop(tracker, monitors, k, pred, st.t, tn, L, R)
         if loc is not None:
             found.append(loc)
+    found += _check_dips(tracker, monitors, st, tn, qn, watch, found)
     # one event per configuration: merge monitors that located the same point
     found.sort(key=lambda e: e.t)
     merged: list[Located] = []
@@ -327,6 +331,33 @@ def _check_step(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarr
             continue
         merged.append(e)
     return merged
+
+
+_DIP_RATIO = 0.5     # a sampled minimum below this share of a neighbour is searched for a touching zero ...
+_DIP_LEVEL = 0.05    # ... when it is also this small (relative singular value)
+
+
+def _check_dips(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarray, watch, found) -> list[Located]:
+    """Local minima of ``sigma_rho`` over the last three accepted points (no sign change): :func:`locate_dip`."""
+    ranks = monitors.ranks(tracker.system, qn)
+    sig = {k: _sigma_rel(ranks[k], st.generic[k]) for k in watch}
+    st.history = (st.history + [(tn, qn, sig)])[-3:]
+    if len(st.history) < 3:
+        return []
+    (tz, qz, sz), (ta, qa, sa), (tb, qb, sb) = st.history
+    out = []
+    preds = None
+    for k in watch:
+        # a local minimum, small, and clearly below one neighbour (a sampled V- or U-shaped zero)
+        if not (sa[k] < min(sz[k], sb[k]) and sa[k] < _DIP_RATIO * max(sz[k], sb[k]) and sa[k] < _DIP_LEVEL):
+            continue
+        if any(tz <= e.t <= tb for e in found):
+            continue
+        preds = preds or [(None, tz, ta), (None, ta, tb)]
+        loc = locate_dip(tracker, monitors, k, preds, st.generic[k], at=(ta, qa), base=(tz, qz))
+        if loc is not None:
+            out.append(loc)
+    return out
 
 
 def _make_event(tracker, monitors: Monitors, st: _State, loc: Located, analyse: bool, tol: float

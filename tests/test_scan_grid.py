@@ -127,3 +127,34 @@ def test_dask_cluster_gives_the_serial_result(five_bar):
                                   dashboard_address=None) as cluster:
         parallel = scan(five_bar, scheduler=cluster.scheduler_address, **kw)
     assert json.dumps(scan_json(parallel)) == json.dumps(scan_json(serial))
+
+
+def test_delta_robot_path_through_type_II_overlap():
+    """Corpus delta (planar 5-bar, effector kept parallel): the connecting rods can only align folded,
+    A1 = A2 (elbows coincide), where the effector swings about them with the motors locked (type II,
+    constructed in closed form as in tests/test_actuation_corpus.py).  A straight motor path through
+    the motor values of that configuration meets it at s = 1."""
+    tac = pytest.importorskip("test_actuation_corpus")
+    if not tac.CORPUS:
+        pytest.skip("corpus not available (../shared)")
+    P = tac.Planar(tac._robot("robot_delta"))
+    m = P.m
+    O1, A1_, E, A2_, O2 = (P.point(f) for f in ("mot1_rod1", "free1_rod1", "free2_rod1", "free1_rod2", "mot1_rod2"))
+    r1, r2, l2 = (float(np.linalg.norm(v)) for v in (A1_ - O1, A2_ - O2, E - A2_))
+    An = tac._circles(O1, r1, O2, r2, 1 if tac._cross(O2 - O1, A2_ - O1) > 0 else -1)
+    En = An + l2 * (E - A2_) / np.linalg.norm(E - A2_)
+    d2 = tac._angle(An - O2) - tac._angle(A2_ - O2)
+    dc2 = tac._angle(En - An) - tac._angle(E - A2_)
+    q2 = P.configuration({"rod1": tac._angle(An - O1) - tac._angle(A1_ - O1), "rod2": d2, "transmission_rod": d2,
+                          "connecting_rod1": tac._angle(En - An) - tac._angle(E - A1_), "connecting_rod2": dc2,
+                          "transmission_connecting_rod": dc2})
+    assert m.closure_residual(q2) < 1e-12
+    mot = [m.joint_index(j) for j in m.actuated]
+    s = np.linspace(0.0, 1.5, 16)            # s = 1 is the sample t = 10
+    path = {j: P.q0[k] + s * (q2[k] - P.q0[k]) for j, k in zip(m.actuated, mot)}
+    r = scan(m, path=path, outputs=["effector"], show_progress=False)
+    assert r.completed
+    (ev,) = [e for e in r.events if "type_II" in e.kinds]
+    assert ev.t == pytest.approx(10.0, abs=1e-9) and "turning" not in ev.kinds
+    assert np.linalg.norm(P.point("free1_rod1", ev.configuration) - P.point("free1_rod2", ev.configuration)) < 1e-9
+    assert ev.analysis["actuation"]["type_II"] is True
