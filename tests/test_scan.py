@@ -169,3 +169,25 @@ def test_plot_and_html_page(change_point, tmp_path, capsys):
     assert main(["scan", pinlocal.model_path("five_bar_symmetric"), "--sweep", "1=-1:1:4", "--sweep", "5=-1:1:4",
                  "--plot", str(grid_png)]) == 0
     assert grid_png.stat().st_size > 1000
+
+
+def test_readme_scan_example_and_example_script(monkeypatch, capsys):
+    import contextlib
+    import io
+    import os
+    import re
+    import runpy
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    text = open(os.path.join(root, "README.md"), encoding="utf-8").read()
+    code = re.search(r"```python\n(.*?)```", text.split("## Finding singularities", 1)[1], re.S).group(1)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {})
+    lines = out.getvalue().splitlines()
+    assert lines == ["[(-0.785398, ('type_I',)), (2.356194, ('type_I',))]", "True (31, 4)"]
+    mod = runpy.run_path(os.path.join(root, "examples", "scan_singularities.py"))
+    res = mod["run"](None)
+    capsys.readouterr()
+    assert res["dead_centres"] == pytest.approx([-math.pi / 4, 3 * math.pi / 4], abs=1e-9)
+    assert res["bifurcations"] == pytest.approx([math.pi / 2, 3 * math.pi / 2], abs=1e-8)
+    assert res["critical_designs"] == pytest.approx([1.0, 3.0], abs=1e-8) and res["grid_curves"] > 0
