@@ -4,7 +4,7 @@ Same run, same machine, same paths:
 
 * **scan** -- :func:`pinlocal.scan` (series predictor from the seed's expansion, corrector on the
   true loops, step control, monitors with event location and the full analysis at each event);
-* **baseline** -- a naive Newton stepper (:func:`pinlocal.scan_path.naive_newton_path`: Newton on the
+* **baseline** -- a naive Newton stepper (:func:`pinlocal.scan.tracking.naive_newton_path`: Newton on the
   passive joints from the previous sample, no predictor, no step control, no monitors, no events);
   on the grid every cell is solved by Newton from its left neighbour's solution;
 * the grid serially and on a Dask ``LocalCluster`` with 2 worker processes (cluster start-up
@@ -33,7 +33,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 import pinlocal  # noqa: E402
-from pinlocal.scan_path import Drive, naive_newton_path  # noqa: E402
+from pinlocal.scan.tracking import Drive, naive_newton_path  # noqa: E402
 
 BEGIN, END = "<!-- bench_scan:begin -->", "<!-- bench_scan:end -->"
 

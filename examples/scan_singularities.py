@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 import pinlocal
-from pinlocal.scan_report import scan_text
+from pinlocal.scan.report import scan_text
 
 
 def run(out_dir: str | None = None) -> dict:

@@ -29,8 +29,7 @@ from .io.pinocchio import from_pinocchio
 from .analysis import Analysis, Branch
 from .actuation import Actuation, analyze
 from .minors import minor_differentials
-from .scanning import ScanResult
-from .scan_api import scan
+from .scan import ScanResult, scan
 
 __version__ = "0.1.0"
 

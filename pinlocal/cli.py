@@ -268,7 +268,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_scan(args: argparse.Namespace) -> int:
-    from .scan_command import scan_command
+    from .scan.command import scan_command
     mech, q = load_model(args)
     return scan_command(mech, args, q)
 

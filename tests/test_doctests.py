@@ -7,7 +7,7 @@ import importlib
 import pytest
 
 MODULES = ["pinlocal.screws", "pinlocal.expansion", "pinlocal.expr", "pinlocal.mechanism", "pinlocal.reference",
-           "pinlocal.linalg", "pinlocal.tolerances", "pinlocal.scan_api",
+           "pinlocal.linalg", "pinlocal.tolerances", "pinlocal.scan.api",
            "pinlocal.validate", "pinlocal.budget"]
 
 

@@ -9,9 +9,9 @@ import pytest
 
 import pinlocal
 from pinlocal.cli import main
-from pinlocal.scan_api import scan
-from pinlocal.scan_path import Drive, naive_newton_path
-from pinlocal.scan_report import scan_json
+from pinlocal.scan.api import scan
+from pinlocal.scan.tracking import Drive, naive_newton_path
+from pinlocal.scan.report import scan_json
 
 
 def _t_of(value: float, a: float, b: float, N: int) -> float:

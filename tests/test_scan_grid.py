@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import pinlocal
-from pinlocal.scan_api import scan
-from pinlocal.scan_report import scan_json
+from pinlocal.scan.api import scan
+from pinlocal.scan.report import scan_json
 from pinlocal.screws import exp_screw
 
 A1, A2 = np.array([-1.0, 0.0]), np.array([1.0, 0.0])

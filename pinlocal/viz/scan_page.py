@@ -101,7 +101,7 @@ def _build(vis, mech: Mechanism, result, fps: int) -> list[str]:
 
 
 def scan_page_html(result, mechanism: Mechanism, fps: int = 12) -> str:
-    """The self-contained page (no network references) for a path :class:`~pinlocal.scanning.ScanResult`."""
+    """The self-contained page (no network references) for a path :class:`~pinlocal.scan.path.ScanResult`."""
     with _visualizer(quiet=True) as vis:
         paths = _build(vis, mechanism, result, fps)
         page = pr.static_page(vis, _overlay(result, paths))

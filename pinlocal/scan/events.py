@@ -30,9 +30,9 @@ from typing import Sequence
 
 import numpy as np
 
-from .actuation import output_jacobian, resolve_outputs
-from .linalg import rank_and_singular_values
-from .mechanism import Mechanism
+from ..actuation import output_jacobian, resolve_outputs
+from ..linalg import rank_and_singular_values
+from ..mechanism import Mechanism
 
 __all__ = ["characteristic_length", "Monitors", "numerical_rank", "frames", "tau", "locate_rank_drop",
            "locate_fold", "locate_dip", "newton_extended"]

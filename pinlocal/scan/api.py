@@ -1,6 +1,6 @@
 """``pinlocal.scan``: one entry point for paths, grids and design sweeps (the ``scan`` command).
 
-Paths: :func:`pinlocal.scanning.scan_path`; grids and design sweeps: :mod:`pinlocal.scan_grid`.
+Paths: :func:`pinlocal.scan.path.scan_path`; grids and design sweeps: :mod:`pinlocal.scan.grid`.
 """
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .errors import ModelError
-from .mechanism import Mechanism
-from .scan_grid import scan_design, scan_grid
-from .scan_path import Drive
-from .scanning import ScanResult, scan_path
+from ..errors import ModelError
+from ..mechanism import Mechanism
+from .grid import scan_design, scan_grid
+from .tracking import Drive
+from .path import ScanResult, scan_path
 
 __all__ = ["scan", "parse_sweep", "read_path_csv"]
 
@@ -77,8 +77,8 @@ def scan(mechanism: Mechanism, sweep: dict | None = None, path: Any = None, *, n
     mechanism : Mechanism
     sweep : dict, optional
         ``{name: (a, b, N)}``: one entry is a path (``N`` values from ``a`` to ``b``; ``t = 0..N-1``),
-        two entries a grid (see :func:`pinlocal.scan_grid.scan_grid`).  A name may be a model
-        parameter (``[parameters]``): a design sweep (:func:`pinlocal.scan_grid.scan_design`).
+        two entries a grid (see :func:`pinlocal.scan.grid.scan_grid`).  A name may be a model
+        parameter (``[parameters]``): a design sweep (:func:`pinlocal.scan.grid.scan_design`).
     path : ndarray (N, k) or dict, optional
         Absolute joint values per sample for the joints ``names`` (or ``{name: values}``).
     q : array_like (n,), optional

@@ -1,8 +1,8 @@
-"""Find the singularities along a path (``pinlocal scan``; the entry point is :func:`pinlocal.scan_api.scan`).
+"""Find the singularities along a path (``pinlocal scan``; the entry point is :func:`pinlocal.scan.api.scan`).
 
 The closed configuration is continued along a prescribed motion of some joints
-(:mod:`pinlocal.scan_path`: predictor from the seed's expansion, corrector on the true loops,
-step control that never jumps branch), the monitors of :mod:`pinlocal.events` are watched at
+(:mod:`pinlocal.scan.tracking`: predictor from the seed's expansion, corrector on the true loops,
+step control that never jumps branch), the monitors of :mod:`pinlocal.scan.events` are watched at
 every accepted step, every rank drop and every turning point of the driven joints is located to
 ``1e-9`` in the path parameter, and each event is classified with the full local analysis
 (:func:`pinlocal.analysis.analyze`).
@@ -29,12 +29,14 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .actuation import analyze
-from .analysis import analysis_json
-from .errors import ModelError, UnsupportedError
+from ..actuation import analyze
+from ..analysis import analysis_json
+from ..budget import checkpoint
+from ..progress import progress
+from ..errors import ModelError, UnsupportedError
 from .events import Located, Monitors, frames, locate_dip, locate_fold, locate_rank_drop, numerical_rank, tau
-from .mechanism import Mechanism
-from .scan_path import Drive, PathTracker
+from ..mechanism import Mechanism
+from .tracking import Drive, PathTracker
 
 __all__ = ["ScanEvent", "ScanTrace", "ScanResult", "scan_path", "event_kinds"]
 
@@ -226,7 +228,7 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
     -------
     ScanResult
     """
-    from .progress import progress
+
     mech = mechanism
     where = mech.source or mech.name
     try:
@@ -255,6 +257,7 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
     watch = [k for k in monitors.names if k != "drive"]
     samples = range(1, drive.samples)
     for i in (progress(samples, desc="scan") if show_progress else samples):
+        checkpoint("t", i)
         h = 1.0
         while st.t < i - 1e-15:
             out = tracker.advance(st.q, st.t, float(i), h, st.prev_dir)

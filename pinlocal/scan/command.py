@@ -3,28 +3,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 import numpy as np
 
-from .errors import ModelError
-from .validate import check_joint_values
+from ..errors import ModelError
+from ..validate import check_joint_values, check_output_path
 
-__all__ = ["scan_command", "check_output_path"]
+__all__ = ["scan_command"]
 
 
-def check_output_path(path: str, flag: str, suffixes: tuple[str, ...]) -> None:
-    """Refuse an output file that cannot be written (or has the wrong suffix) before any work."""
+def _check_suffix(path: str, flag: str, suffixes: tuple[str, ...]) -> None:
     if not path.lower().endswith(suffixes):
         raise ModelError(f"{flag} {path}: expected a file name ending in {' or '.join(suffixes)}")
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise ModelError(f"{flag} {path}: directory {d} does not exist")
-    if os.path.isdir(path):
-        raise ModelError(f"{flag} {path}: is a directory")
-    if not os.access(d, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
-        raise ModelError(f"{flag} {path}: not writable")
 
 
 def _names(text: str | None) -> list[str] | None:
@@ -47,14 +38,16 @@ def _branches(text: str | None) -> list[int]:
 
 def scan_command(mech, args: argparse.Namespace, q) -> int:
     """Run ``scan`` from parsed arguments; print JSON or text; write ``--plot`` / ``--html``."""
-    from .scan_api import parse_sweep, read_path_csv, scan
-    from .scan_report import scan_json, scan_text
+    from .api import parse_sweep, read_path_csv, scan
+    from .report import scan_json, scan_text
     if bool(args.sweep) == bool(args.path):
         raise ModelError(f"{args.model}: scan needs --sweep NAME=A:B:N (once or twice) or --path FILE.csv")
     if args.plot:
-        check_output_path(args.plot, "--plot", (".png", ".svg", ".pdf"))
+        _check_suffix(args.plot, "--plot", (".png", ".svg", ".pdf"))
+        check_output_path(args.plot, "--plot")
     if args.html:
-        check_output_path(args.html, "--html", (".html", ".htm"))
+        _check_suffix(args.html, "--html", (".html", ".htm"))
+        check_output_path(args.html, "--html")
     if args.tol is not None and not 0 < args.tol < 1:
         raise ModelError(f"--tol {args.tol}: must satisfy 0 < tol < 1")
     if args.workers is not None and args.workers < 1:
@@ -82,9 +75,9 @@ def scan_command(mech, args: argparse.Namespace, q) -> int:
     else:
         sys.stdout.write(scan_text(result) + "\n")
     if args.plot:
-        from .viz.scan_plot import save_scan_plot
+        from ..viz.scan_plot import save_scan_plot
         save_scan_plot(result, args.plot)
     if args.html:
-        from .viz.scan_page import write_scan_page
+        from ..viz.scan_page import write_scan_page
         write_scan_page(result, mech, args.html)
     return 0

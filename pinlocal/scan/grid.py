@@ -26,12 +26,13 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .analysis import analysis_json, analyze
-from .errors import ModelError, NotClosedError, UnsupportedError
-from .linalg import numerical_rank, rank_and_singular_values
-from .mechanism import Mechanism
-from .scan_path import Drive
-from .scanning import ScanEvent, ScanResult, ScanTrace, scan_path
+from ..analysis import analysis_json, analyze
+from ..errors import ModelError, NotClosedError, UnsupportedError
+from ..linalg import numerical_rank, rank_and_singular_values
+from ..mechanism import Mechanism
+from ..progress import progress
+from .tracking import Drive
+from .path import ScanEvent, ScanResult, ScanTrace, scan_path
 
 __all__ = ["GridResult", "DesignResult", "scan_grid", "scan_design", "run_tasks"]
 
@@ -41,7 +42,7 @@ __all__ = ["GridResult", "DesignResult", "scan_grid", "scan_design", "run_tasks"
 def run_tasks(fn: Callable, tasks: Sequence[tuple], *, workers: int | None = None, scheduler: str | None = None,
               desc: str = "", show_progress: bool = True) -> list:
     """``[fn(*t) for t in tasks]``, serially or on Dask (module docstring); order preserved."""
-    from .progress import progress
+
     if workers is None and scheduler is None:
         it = progress(tasks, desc=desc) if show_progress else tasks
         return [fn(*t) for t in it]

@@ -31,10 +31,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .errors import ModelError, UnsupportedError
-from .local import reduce
-from .mechanism import Mechanism
-from .continuation import LoopClosure, correct
+from ..continuation import LoopClosure, correct
+from ..errors import ModelError, UnsupportedError
+from ..local import reduce
+from ..mechanism import Mechanism
 
 __all__ = ["Drive", "SeriesPredictor", "PathTracker", "naive_newton_path", "ORDERS"]
 
