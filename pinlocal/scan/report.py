@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .validate import one_line
+from ..validate import one_line
 
 __all__ = ["scan_json", "scan_text"]
 
