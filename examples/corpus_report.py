@@ -197,10 +197,31 @@ def markdown(rows: list[dict], ref: dict[str, dict], folder: str) -> str:
     return "\n".join(lines)
 
 
-def corpus_rows(folder: str) -> list[dict]:
+def corpus_rows(folder: str) -> tuple[list[dict], list[tuple[str, str]]]:
+    """Rows of the robots that load, assemble and analyse; (robot, one-line reason) for those refused.
+
+    A robot that cannot be assembled (no closed configuration found) is reported, not hidden and not
+    allowed to stop the report: refusing it is the right answer for a model that does not close.
+    """
     urdfs = sorted(glob.glob(os.path.join(folder, "*", "robot.urdf")))
+    from pinlocal.errors import PinlocalError
     from pinlocal.progress import progress
-    return [analyse_robot(u) for u in progress(urdfs, desc="corpus")]
+    rows, refused = [], []
+    for u in progress(urdfs, desc="corpus"):
+        try:
+            rows.append(analyse_robot(u))
+        except PinlocalError as exc:
+            refused.append((os.path.basename(os.path.dirname(u)), str(exc).replace(os.path.dirname(u) + os.sep, "")))
+    return rows, refused
+
+
+def refused_section(refused: list[tuple[str, str]]) -> str:
+    """Markdown list of the robots pinlocal refused, each with its one-line reason."""
+    if not refused:
+        return ""
+    return "\n".join(["", "## Refused", "",
+                      "These models were refused with one line (exit status 2 on the command line):", ""]
+                     + [f"- `{robot}`: {reason}" for robot, reason in refused] + [""])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -223,8 +244,8 @@ def main(argv: list[str] | None = None) -> int:
     if not glob.glob(os.path.join(args.corpus, "*", "robot.urdf")):
         print(f"corpus_report: {args.corpus}: no <robot>/robot.urdf in it", file=sys.stderr)
         return 2
-    rows = corpus_rows(args.corpus)
-    text = markdown(rows, readme_figures(args.corpus), args.corpus)
+    rows, refused = corpus_rows(args.corpus)
+    text = markdown(rows, readme_figures(args.corpus), args.corpus) + refused_section(refused)
     if args.print:
         print(text)
     else:
