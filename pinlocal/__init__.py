@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 
 from .errors import ModelError, NotClosedError, PinlocalError, UnsupportedError
+from . import pickling  # noqa: F401  (pickle reducers for the python-flint objects in results)
 from .expansion import Expansion, evaluate, expand
 from .io import load
 from .mechanism import Joint, Loop, Mechanism

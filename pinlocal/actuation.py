@@ -262,14 +262,22 @@ def locked_linkage(mech: Mechanism, q: Sequence[float] | None, lock: Sequence[in
     base = rebased(mech, q)
     keep = [j for j in range(base.n) if j not in set(lock)]
     new = {j: k for k, j in enumerate(keep)}
+    # mimic joints of a locked leader are locked with it; the others follow their leader's new index
+    mkeep = [k for k, mi in enumerate(base.mimics) if mi.leader in new]
+    mnew = {k: i for i, k in enumerate(mkeep)}
     loops = []
     for lp in base.loops:
-        pairs = [(new[j], s) for j, s in zip(lp.joints, lp.signs) if j in new]
-        if pairs:
-            loops.append(Loop(lp.name, tuple(j for j, _ in pairs), tuple(s for _, s in pairs)))
+        mim = lp.mimic or (-1,) * len(lp.joints)
+        pos = [(new[j], s, mnew[m] if m >= 0 else -1) for j, s, m in zip(lp.joints, lp.signs, mim)
+               if j in new and (m < 0 or m in mnew)]
+        if pos:
+            loops.append(Loop(lp.name, tuple(j for j, _, _ in pos), tuple(s for _, s, _ in pos), None,
+                              tuple(m for _, _, m in pos) if lp.mimic else ()))
+    mimics = tuple(replace(base.mimics[k], leader=new[base.mimics[k].leader]) for k in mkeep)
     locked_names = ", ".join(base.joints[j].name for j in lock)
     return replace(base, name=f"{base.name} (locked: {locked_names})", joints=tuple(base.joints[j] for j in keep),
-                   loops=tuple(loops), actuated=tuple(a for a in base.actuated if a in {base.joints[j].name for j in keep}))
+                   mimics=mimics, loops=tuple(loops),
+                   actuated=tuple(a for a in base.actuated if a in {base.joints[j].name for j in keep}))
 
 
 def welded_linkage(mech: Mechanism, q: Sequence[float] | None, bodies: Sequence[str]) -> Mechanism:

@@ -62,6 +62,23 @@ _SCHEDULE_MORE_2D = (20,)
 
 
 @dataclass(frozen=True)
+class BranchPoint:
+    """``s -> x(u(s))``: a half-branch's point in joint displacements (a plain object, so analyses pickle).
+
+    ``x(u) / scale`` with the reduction's ``x(u)`` (:meth:`Reduction.x_at`) and the
+    half-branch's ``u(s)`` (:meth:`HalfBranch.point`); ``scale`` converts the
+    dimensionless lengths back to the model's units.
+    """
+
+    reduction: Any
+    half: Any
+    scale: Any
+
+    def __call__(self, s: float) -> np.ndarray:
+        return self.reduction.x_at(self.half.point(s)) / self.scale
+
+
+@dataclass(frozen=True)
 class Branch:
     """A real half-branch of ``V`` leaving ``q0`` (when ``local_dof == 1``).
 
@@ -338,7 +355,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     for h in gm.half_branches:
         v = (red.kernel @ h.tangent) / scale
         branches.append(Branch(v / np.linalg.norm(v), bool(h.smooth), int(h.ramification),
-                               _point=(lambda s, h=h: red.x_at(h.point(s)) / scale)))
+                               _point=BranchPoint(red, h, scale)))
     cspace = gm.type not in ("regular", "isolated")
     constraint = red.rank < d_max
     strata: list = []
@@ -359,6 +376,12 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     if gm.type == "isolated" and sr is None:
         kinematic = False          # V = {q0} near q0: the differential DOF is trivially constant on it
     certified = _certified(red, cond, confirmed, notes, tols)
+    if original.limits or original.mimics:
+        # informative: the analysis is local and does not use the limits (pinlocal.limits)
+        from .limits import limit_notes
+        motions = [b.tangent for b in branches] or [s * (red.kernel[:, k] / scale) for k in range(red.d)
+                                                      for s in (1.0, -1.0)]
+        notes.extend(limit_notes(original, None if red.q is None else units.to_model(red.q), motions))
     configuration = units.to_model(mech.configuration(red.q))
     robot = getattr(original, "robot", None)
     if robot is not None and hasattr(robot, "original_configuration"):

@@ -158,10 +158,41 @@ def _nearest(system: LoopClosure, x: np.ndarray, start: np.ndarray, free: np.nda
     return best
 
 
+def _newton(system: LoopClosure, x: np.ndarray, free: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+            goal: float, iterations: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-norm Gauss-Newton with backtracking, kept inside the bounds (cheap first try)."""
+    r, A = system.evaluate(x)
+    cost = float(r @ r)
+    for _ in range(iterations):
+        if float(np.max(np.abs(r))) <= goal:
+            break
+        d = -np.linalg.lstsq(A[:, free], r, rcond=1e-12)[0]
+        y = x[free]
+        # the largest fraction of the step that stays inside the bounds
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(d > 0, (hi - y) / d, np.where(d < 0, (lo - y) / d, np.inf))
+        t = min(1.0, float(np.min(room)) if room.size else 1.0)
+        improved = False
+        while t > 1e-4:
+            xn = x.copy()
+            xn[free] = y + t * d
+            rn, An = system.evaluate(xn)
+            if float(rn @ rn) < cost:
+                x, r, A, cost, improved = xn, rn, An, float(rn @ rn), True
+                break
+            t *= 0.5
+        if not improved:
+            break
+    return x, r
+
+
 def _solve(system: LoopClosure, x0: np.ndarray, free: np.ndarray, bounds, goal: float,
            deadline: float) -> tuple[np.ndarray, np.ndarray]:
-    """One least-squares run from ``x0`` (free joints only), then polishing."""
+    """Gauss-Newton from ``x0`` (free joints only); if it stalls, one least-squares run, then polishing."""
     from scipy.optimize import least_squares
+    x, r = _newton(system, x0, free, bounds[0], bounds[1], goal)
+    if float(np.max(np.abs(r))) <= goal:
+        return x, r
     base = x0.copy()
 
     def fun(y):
@@ -404,6 +435,12 @@ def rebase_triple(mech: Mechanism, group: Sequence[int]) -> Mechanism:
     for i in carried:
         y = AdT @ Y[i]
         joints[i] = replace(joints[i], screw=tuple(sp.Float(float(v), 17) if abs(v) > 0 else sp.Integer(0) for v in y))
+    mimics = list(mech.mimics)
+    for k, path in enumerate(robot.mimic_paths):
+        if last in path:
+            y = AdT @ np.array([float(e) for e in mimics[k].screw])
+            mimics[k] = replace(mimics[k], screw=tuple(sp.Float(float(v), 17) if abs(v) > 0 else sp.Integer(0)
+                                                       for v in y))
     loops, closures = [], []
     for loop, c in zip(mech.loops, robot.closures):
         TA = T if last in c.path_A else np.eye(4)
@@ -421,4 +458,5 @@ def rebase_triple(mech: Mechanism, group: Sequence[int]) -> Mechanism:
     charts[g] = (R, axes, theta)
     q0[list(g)] = 0.0
     new_robot = replace(robot, closures=tuple(closures), charts=charts)
-    return replace(mech, joints=tuple(joints), loops=tuple(loops), q0=tuple(float(v) for v in q0), robot=new_robot)
+    return replace(mech, joints=tuple(joints), mimics=tuple(mimics), loops=tuple(loops),
+                   q0=tuple(float(v) for v in q0), robot=new_robot)

@@ -174,5 +174,25 @@ def rebased(mech: Mechanism, q: Sequence[float] | None = None) -> Mechanism:
     joints = tuple(replace(j, screw=tuple(sp.Integer(0) if abs(v) < 1e-15 * scale else sp.Float(float(v), 17)
                                           for v in S[i]))
                    for i, j in enumerate(m.joints))
-    loops = tuple(Loop(lp.name, lp.joints, lp.signs) for lp in m.loops)
-    return replace(m, joints=joints, loops=loops, q0=None, robot=None)
+    loops = tuple(Loop(lp.name, lp.joints, lp.signs, None, lp.mimic) for lp in m.loops)
+    return replace(m, joints=joints, mimics=_mimics_at(m, qv, scale), loops=loops, q0=None, robot=None)
+
+
+def _mimics_at(m: Mechanism, q: np.ndarray, scale: float) -> tuple:
+    """Mimic joints with their screws ``S_m(q)``, read off a loop position that carries them.
+
+    Position ``k`` of loop ``l`` has the instantaneous screw ``s_k a S_m(q)``
+    (:meth:`Mechanism.loop_screws`); mimics in no loop do not matter near ``q``
+    and keep their reference screws.
+    """
+    out = list(m.mimics)
+    for l, lp in enumerate(m.loops):
+        if not lp.mimic:
+            continue
+        S = m.loop_screws(l, q)
+        for k, mi in enumerate(lp.mimic):
+            if mi >= 0:
+                y = S[k] / (lp.signs[k] * float(m.mimics[mi].multiplier))
+                out[mi] = replace(out[mi], screw=tuple(sp.Integer(0) if abs(v) < 1e-15 * scale
+                                                       else sp.Float(float(v), 17) for v in y))
+    return tuple(out)

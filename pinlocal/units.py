@@ -147,7 +147,8 @@ def dimensionless(mechanism: Mechanism) -> tuple[Mechanism, Units]:
     if float(np.linalg.norm(c / ell)) > _RECENTRE:
         shift = _exact_point(c, exact)
     joints = []
-    for j, pr in zip(mech.joints, prismatic):
+    mprism = tuple(_is_prismatic(mi) for mi in mech.mimics)
+    for j, pr in zip(mech.joints + mech.mimics, prismatic + mprism):
         w = [sp.sympify(e) for e in j.screw[:3]]
         v = [sp.sympify(e) for e in j.screw[3:]]
         if shift is not None:      # v' = v - c x w (Ad of the translation by -c)
@@ -171,6 +172,7 @@ def dimensionless(mechanism: Mechanism) -> tuple[Mechanism, Units]:
     q0 = mech.q0
     if q0 is not None:
         q0 = tuple(float(v) / float(L) if pr else float(v) for v, pr in zip(q0, prismatic))
-    out = replace(mech, joints=tuple(joints), loops=tuple(loops), q0=q0, robot=None)
+    out = replace(mech, joints=tuple(joints[:mech.n]), mimics=tuple(joints[mech.n:]), loops=tuple(loops), q0=q0,
+                  robot=None)
     units = Units(float(L), None if cf is None else tuple(float(v) for v in cf), prismatic)
     return out, units

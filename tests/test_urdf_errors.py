@@ -131,7 +131,8 @@ def test_check_exit_status(capsys):
 
 @pytest.mark.parametrize("edit, needle", [
     (lambda s: s.replace('<link name="tip"/>', '<link name="tip"/><link name="orphan"/>'), "Two root links"),
-    (lambda s: s.replace('<origin xyz="1 0 0"/>', '<origin xyz="1 0 0"/><mimic joint="j1"/>'), "mimics joint 'j1'"),
+    (lambda s: s.replace('<origin xyz="1 0 0"/>', '<origin xyz="1 0 0"/><mimic joint="nojoint"/>'),
+     "<mimic joint='nojoint'> is not a joint"),
     (lambda s: s.replace('<child link="b"/>', '<child link="nolink"/>'), "child link 'nolink'"),
     (lambda s: s.replace("<robot", "<robbot").replace("</robot>", "</robbot>"), "not a URDF file"),
     (lambda s: s[:40], "invalid XML"),

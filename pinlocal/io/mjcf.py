@@ -14,6 +14,7 @@ in one body without a joint, at the origin).
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
@@ -86,9 +87,21 @@ def load_mjcf(path: str | os.PathLike, closures: str | None = None) -> Mechanism
             # Pinocchio keeps the file order but not the names
             cm.name = names[i] if len(names) == len(constraints) else f"{kind}{i + 1}"
 
-    def geometry(gtype):
-        return pin.buildGeomFromMJCF(model, path, gtype)
+    geometry = MjcfGeometry(path)
 
     desc = f"MJCF {os.path.basename(path)}: {len(constraints)} equality closure(s)"
     return from_pinocchio(model, constraints, name=model.name or os.path.basename(path), source=path,
                           description=desc, geometry=geometry)
+
+
+@dataclass(frozen=True)
+class MjcfGeometry:
+    """Builds the geometry model of an MJCF file on demand (a plain object, so that robot models pickle)."""
+
+    path: str
+
+    def __call__(self, gtype):
+        pin = _pin()
+        with _quiet_stderr():
+            model = pin.buildModelFromMJCF(self.path)
+        return pin.buildGeomFromMJCF(model, self.path, gtype)

@@ -45,7 +45,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import ModelError, UnsupportedError
-from ..mechanism import Joint, Loop, Mechanism
+from ..mechanism import Joint, Loop, Mechanism, Mimic
 from ..screws import Ad, exp_screw, from_pinocchio as _swap, inverse_transform
 from ..validate import check_numbers, one_line
 
@@ -155,6 +155,13 @@ class RobotModel:
         group -> ``(R, axes, theta)``; the triple's rotation (world frame at the
         reference) is ``prod_k exp(y_k axes_k) R`` in its new variables ``y``
         (``theta``: the original angles at the re-basing point).
+    mimic_paths : tuple of tuple of int
+        For each mimic joint (``Mechanism.mimics``), its tree path like
+        :attr:`tree_paths`; entries ``-(k+1)`` in any path stand for mimic ``k``.
+    mimic_map : tuple of (int, int, float, float)
+        Mimic joints that the ``pin.Model`` holds as ordinary joints:
+        ``(pin joint, leader variable, multiplier, offset)``; their Pinocchio
+        value is ``multiplier * q_leader + offset``.
     """
 
     model: Any
@@ -165,6 +172,8 @@ class RobotModel:
     source: str = ""
     geometry: Callable[[Any], Any] | None = None
     charts: dict = field(default_factory=dict)
+    mimic_paths: tuple = ()
+    mimic_map: tuple = ()
 
     def original_configuration(self, q: Sequence[float]) -> np.ndarray:
         """Joint values in the loader's original charts (undoing :attr:`charts`); shape ``(n,)``."""
@@ -198,6 +207,12 @@ class RobotModel:
                 R = R @ _rot(np.eye(3)[index], value)
             iq = self.model.joints[jid].idx_q
             out[iq:iq + 4] = pin.Quaternion(R).coeffs()
+        for jid, leader, a, b in self.mimic_map:
+            iq, value = self.model.joints[jid].idx_q, a * q[leader] + b
+            if self.model.joints[jid].nq == 1:
+                out[iq] = value
+            else:
+                out[iq], out[iq + 1] = math.cos(value), math.sin(value)
         return out
 
     def constraint_models(self) -> list:
@@ -308,115 +323,134 @@ def _body_names(model) -> list[str]:
     return names
 
 
-def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | None = None,
-                   actuated: Sequence[str] = (), source: str = "", description: str = "",
-                   closure_names: Sequence[tuple[str, str]] | None = None,
-                   geometry: Callable[[Any], Any] | None = None, exact: bool | None = None) -> Mechanism:
-    """Mechanism of a ``pin.Model`` with loop-closure constraints (SPEC 4.3).
+@dataclass
+class _Tree:
+    """What the reader collects from the tree before the screws are rounded (internal)."""
 
-    Parameters
-    ----------
-    model : pin.Model
-        Kinematic tree; its neutral configuration is the reference ``q = 0``.
-    constraint_models : sequence
-        ``pin.RigidConstraintModel`` (``CONTACT_3D`` / ``CONTACT_6D``),
-        ``pin.PointAnchorConstraintModel`` (3d) or ``pin.FrameAnchorConstraintModel``
-        (6d); each closes one loop between ``joint1_id``/``joint1_placement`` (frame A)
-        and ``joint2_id``/``joint2_placement`` (frame B).
-    name, source, description : str
-    actuated : sequence of str
-        Actuated joint names (must be joints of ``model``); recorded in ``Mechanism.actuated``.
-    closure_names : sequence of (str, str), optional
-        Frame names of each closure, for loop names and messages.
-    geometry : callable, optional
-        ``geometry(geometry_type) -> pin.GeometryModel`` for :meth:`RobotModel.visual_model`.
-    exact : bool, optional
-        Store the screws as exact rationals.  Default: exactly when every
-        entry is a short binary fraction (``k / 2**m``, ``m <= 12``, as for
-        a model written with integer or half-integer coordinates and axis-aligned
-        frames), so that such models are analysed exactly like TOML models.
+    joints: list = field(default_factory=list)          # Joint without screws
+    jmap: list = field(default_factory=list)
+    raw: list = field(default_factory=list)             # float screws of the joints, then of the closures' spheres
+    per_pin: list = field(default_factory=list)         # per Pinocchio joint: mechanism indices, or -(k+1) for mimic k
+    groups: list = field(default_factory=list)
+    mimics: list = field(default_factory=list)          # (name, type, raw screw, pin leader, a, b, bodies, pin id, native)
+    limits: list = field(default_factory=list)
 
-    Returns
-    -------
-    Mechanism
-        Joints in Pinocchio's joint order (spherical/universal joints expanded
-        in place, closure spherical joints last), one loop per constraint,
-        ``robot`` a :class:`RobotModel`.
 
-    Examples
-    --------
-    >>> import pinocchio as pin
-    >>> m = pin.Model()
-    >>> j = m.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "a")
-    >>> from_pinocchio(m).screw_array().tolist()
-    [[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]]
-    """
+def _joint_type(kind: str, Y: np.ndarray) -> str:
+    if kind == "helical":
+        return "helical"
+    if kind == "prismatic" or float(np.linalg.norm(Y[:3])) == 0.0:
+        return "prismatic"
+    return "revolute"
+
+
+def _limit(model, jid: int, k: int = 0) -> tuple[float, float] | None:
+    """``(lower, upper)`` of component ``k`` of 1-DOF joint ``jid``, ``None`` when absent (URDF's 0/0 default, infinite)."""
+    iq = model.joints[jid].idx_q + k
+    lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi or max(abs(lo), abs(hi)) > 1e10:
+        return None
+    return (lo, hi)
+
+
+def _mimic_spec(model, jid: int, mimic: dict, where: str):
+    """``(leader pin id, multiplier, offset, native)`` when Pinocchio joint ``jid`` is a mimic joint, else None."""
+    short = model.joints[jid].shortname()
+    if short == "JointModelMimic":
+        jm = model.joints[jid].extract()
+        ids = list(model.mimicking_joints)
+        leader = int(list(model.mimicked_joints)[ids.index(jid)])
+        return leader, float(jm.scaling), float(jm.offset), True
+    name = model.names[jid]
+    if name not in mimic:
+        return None
+    lname, a, b = mimic[name]
+    if not model.existJointName(lname):
+        raise ModelError(f"{where}: joint '{name}' mimics '{lname}', which is not a joint of the model")
+    return model.getJointId(lname), float(a), float(b), False
+
+
+def _reference(model, mimic: dict, where: str) -> np.ndarray:
+    """Pinocchio configuration of the reference ``q = 0``: neutral, mimic joints at their offsets."""
     pin = _pin()
-    where = source or name or "pin.Model"
-    data = model.createData()
-    q0 = pin.neutral(model)
-    pin.computeJointJacobians(model, data, q0)
-    pin.updateFramePlacements(model, data)
-    bodies = _body_names(model)
+    q = pin.neutral(model).copy()
+    for name, (_, _, b) in mimic.items():
+        if not model.existJointName(name):
+            raise ModelError(f"{where}: mimic joint '{name}' is not a joint of the model")
+        jid = model.getJointId(name)
+        if b and model.joints[jid].nq == 1:
+            q[model.joints[jid].idx_q] = b
+        elif b:
+            q[model.joints[jid].idx_q:model.joints[jid].idx_q + 2] = (math.cos(b), math.sin(b))
+    return q
 
-    joints: list[Joint] = []
-    jmap: list[JointMap] = []
-    per_pin: list[list[int]] = [[] for _ in range(model.njoints)]
-    raw: list[np.ndarray] = []
-    groups: list[tuple[int, ...]] = []
+
+def _read_tree(model, data, bodies, mimic: dict, where: str) -> _Tree:
+    """Joints, screws, limits and mimic joints of the tree at the reference (see :func:`from_pinocchio`)."""
+    pin = _pin()
+    t = _Tree(per_pin=[[] for _ in range(model.njoints)])
     for jid in range(1, model.njoints):
-        kind, count = _classify(model, jid, where)
+        spec = _mimic_spec(model, jid, mimic, where)
         J = np.array(pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD)).reshape(6, -1)
+        parent_body, jname = bodies[model.parents[jid]], model.names[jid]
+        if spec is not None:
+            leader, a, b, native = spec
+            if a == 0:
+                raise ModelError(f"{where}: mimic joint '{jname}' has multiplier 0 (a fixed joint: write it so)")
+            if native:
+                # Pinocchio folds a * S_m into the leader's column (chain rule): take it out again
+                col = model.joints[leader].idx_v
+                par = model.parents[jid]
+                Jp = (np.array(pin.getJointJacobian(model, data, par, pin.ReferenceFrame.WORLD)).reshape(6, -1)
+                      if par else np.zeros_like(J))
+                Y = _swap(J[:, col] - Jp[:, col]) / a
+                kind, lim = "revolute", None
+            else:
+                kind, count = _classify(model, jid, where)
+                if count != 1:
+                    raise ModelError(f"{where}: mimic joint '{jname}' is not a 1-DOF joint")
+                Y = _swap(J[:, model.joints[jid].idx_v])
+                lim = _limit(model, jid) if kind != "unbounded" else None
+            t.per_pin[jid].append(-(len(t.mimics) + 1))
+            t.mimics.append((jname, _joint_type(kind, Y), Y, leader, a, b, (parent_body, bodies[jid]), jid, native, lim))
+            continue
+        kind, count = _classify(model, jid, where)
         iv = model.joints[jid].idx_v
-        parent_body = bodies[model.parents[jid]]
-        jname = model.names[jid]
         R = np.array(data.oMi[jid].rotation)
         used: set = set()
         for k in range(count):
             Y = _swap(J[:, iv + k])
             if count == 1:
-                jn, jtype = jname, "helical" if kind == "helical" else ("prismatic" if kind == "prismatic" else "revolute")
-                b = (parent_body, bodies[jid])
+                jn, jtype = jname, _joint_type(kind, Y)
+                bb = (parent_body, bodies[jid])
+                t.limits.append(_limit(model, jid) if kind in ("revolute", "prismatic", "helical") else None)
             else:
                 suffix = _axis_suffix(Y[:3], R, k, used)
                 used.add(suffix)
                 jn, jtype = jname + suffix, "revolute"
-                a = parent_body if k == 0 else f"{jname}#{k}"
-                b = (a, bodies[jid] if k == count - 1 else f"{jname}#{k + 1}")
-            per_pin[jid].append(len(joints))
-            raw.append(Y)
-            joints.append(Joint(jn, jtype, (), b))
-            jmap.append(JointMap(jid, kind, k))
+                first = parent_body if k == 0 else f"{jname}#{k}"
+                bb = (first, bodies[jid] if k == count - 1 else f"{jname}#{k + 1}")
+                t.limits.append(None)
+            t.per_pin[jid].append(len(t.joints))
+            t.raw.append(Y)
+            t.joints.append(Joint(jn, jtype, (), bb))
+            t.jmap.append(JointMap(jid, kind, k))
         if count > 1 and kind != "universal":
-            groups.append(tuple(per_pin[jid]))
+            t.groups.append(tuple(t.per_pin[jid]))
+    return t
 
-    # revolute triples written in the URDF as a ball joint; actuated ones are
-    # real joints whose Euler singularity is physical, so they are left alone
-    groups.extend(g for g in _revolute_triples(model, per_pin, raw, jmap)
-                  if not any(joints[i].name in actuated for i in g))
 
-    def path_to(jid: int) -> list[int]:
-        out: list[int] = []
-        for a in list(model.supports[jid])[1:]:
-            out.extend(per_pin[a])
-        return out
-
-    tree_paths = []
-    for jid in range(1, model.njoints):
-        full = path_to(jid)
-        for k, i in enumerate(per_pin[jid]):
-            tree_paths.append(tuple(full[:len(full) - len(per_pin[jid]) + k + 1]))
-
+def _closure_loops(model, data, bodies, t: _Tree, constraint_models, closure_names, where: str, path_to):
+    """One :class:`Closure` and one loop sequence ``[(entry, sign)]`` per constraint (see :func:`from_pinocchio`)."""
     closures: list[Closure] = []
-    loops: list[Loop] = []
+    loops: list[tuple[str, list, np.ndarray]] = []
+    tree_extra: list[tuple[int, ...]] = []
     for c, cm in enumerate(constraint_models):
-        kind = _constraint_kind(cm, where, c)
-        j1, j2 = int(cm.joint1_id), int(cm.joint2_id)
-        M1, M2 = _homog(cm.joint1_placement), _homog(cm.joint2_placement)
+        kind, (j1, M1), (j2, M2) = _constraint_frames(cm, where, c)
         frames = tuple(closure_names[c]) if closure_names is not None else (
             f"frame on {model.names[j1]}", f"frame on {model.names[j2]}")
         lname = getattr(cm, "name", "") or (f"{frames[0]}-{frames[1]}" if closure_names is not None else f"loop{c + 1}")
-        if any(l.name == lname for l in loops):
+        if any(l[0] == lname for l in loops):
             lname = f"{lname}#{c + 1}"
         if j1 == j2:
             raise ModelError(f"{where}: closure {c + 1} ({frames[0]}, {frames[1]}): both frames are on the same "
@@ -429,9 +463,9 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
             common += 1
         seq: list[tuple[int, int]] = []
         for a in reversed(sup1[common:]):
-            seq.extend((i, -1) for i in reversed(per_pin[a]))
+            seq.extend((i, -1) for i in reversed(t.per_pin[a]))
         for b in sup2[common:]:
-            seq.extend((i, 1) for i in per_pin[b])
+            seq.extend((i, 1) for i in t.per_pin[b])
         path_B = path_to(j2)
         MB = MB0
         if kind == "3d":
@@ -442,26 +476,27 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
             prev = bodies[j2]
             for k, ax in enumerate("xyz"):
                 e = np.eye(3)[k]
-                raw.append(np.concatenate([e, np.cross(p, e)]))
+                t.raw.append(np.concatenate([e, np.cross(p, e)]))
                 nxt = f"{lname}#s{k + 1}"
-                joints.append(Joint(f"{lname}_s{ax}", "revolute", (), (prev, nxt)))
-                jmap.append(JointMap(0, "closure", k))
+                t.joints.append(Joint(f"{lname}_s{ax}", "revolute", (), (prev, nxt)))
+                t.jmap.append(JointMap(0, "closure", k))
+                t.limits.append(None)
                 prev = nxt
-                sph.append(len(joints) - 1)
-            tree_paths.extend(tuple(path_B + sph[:k + 1]) for k in range(3))
+                sph.append(len(t.joints) - 1)
+            tree_extra.extend(tuple(path_B + sph[:k + 1]) for k in range(3))
             seq.extend((i, 1) for i in sph)
             path_B = path_B + sph
-            groups.append(tuple(sph))
+            t.groups.append(tuple(sph))
             MB = MB0.copy()
             MB[:3, :3] = MA0[:3, :3]
         C = MB @ inverse_transform(MA0)
         closures.append(Closure(lname, kind, j1, M1, j2, M2, frames, MA0, MB0, tuple(path_to(j1)), tuple(path_B)))
-        loops.append(Loop(lname, tuple(i for i, _ in seq), tuple(s for _, s in seq),
-                          tuple(tuple(float(x) for x in row) for row in C)))
+        loops.append((lname, seq, C))
+    return closures, loops, tree_extra
 
-    for j, y in zip(joints, raw):        # a nan/huge placement of a pin.Model built in Python
-        check_numbers(y, f"{where}: joint '{one_line(j.name)}' screw")
-    scale = max([1.0] + [float(np.max(np.abs(y))) for y in raw])
+
+def _rounded(raw: Sequence[np.ndarray], exact: bool | None, where: str, scale: float) -> tuple[list, bool]:
+    """Screws as sympy entries: exact dyadic rationals when all are short binary fractions (or ``exact``)."""
     snapped = [np.where(np.abs(y) < _SNAP * scale, 0.0, y) for y in raw]
     if exact is None:
         exact = all(_dyadic(float(v)) is not None for y in snapped for v in y)
@@ -474,17 +509,161 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
             screws.append(tuple(vals))
         else:
             screws.append(tuple(sp.Float(float(v), 17) if v != 0 else sp.Integer(0) for v in y))
-    joints = [Joint(j.name, j.type, s, j.bodies) for j, s in zip(joints, screws)]
-    names = [j.name for j in joints]
+    return screws, exact
+
+
+def _mimic_joints(model, t: _Tree, screws: Sequence[tuple], where: str) -> list[Mimic]:
+    """:class:`Mimic` entries of the tree's mimic joints (leaders resolved to mechanism variables)."""
+    index_of = {jm.pin_joint: i for i, jm in enumerate(t.jmap) if jm.kind != "closure" and jm.index == 0}
+    out = []
+    for k, (mname, mtype, _, leader, a, b, mb, _, _, lim) in enumerate(t.mimics):
+        if leader not in index_of or t.jmap[index_of[leader]].kind not in ("revolute", "unbounded", "prismatic", "helical"):
+            raise ModelError(f"{where}: mimic joint '{mname}' follows '{model.names[leader]}', which is not a "
+                             "1-DOF joint of the model (a mimic of a mimic, or a multi-DOF joint)")
+        mult = _dyadic(a)
+        out.append(Mimic(mname, mtype, screws[k], index_of[leader], mult if mult is not None else sp.Float(a, 17),
+                         b, mb, lim))
+    return out
+
+
+def _loops(loop_seqs, mimics: Sequence[Mimic]) -> list[Loop]:
+    """Loops from ``(name, [(entry, sign)], C)``: entries ``-(k+1)`` are mimic ``k`` on its leader's variable."""
+    def entry(i: int) -> tuple[int, int]:
+        return (i, -1) if i >= 0 else (mimics[-i - 1].leader, -i - 1)
+
+    loops = []
+    for lname, seq, C in loop_seqs:
+        ent = [entry(i) for i, _ in seq]
+        mim = tuple(m for _, m in ent) if any(m >= 0 for _, m in ent) else ()
+        loops.append(Loop(lname, tuple(v for v, _ in ent), tuple(sg for _, sg in seq),
+                          tuple(tuple(float(x) for x in row) for row in C), mim))
+    return loops
+
+
+def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | None = None,
+                   actuated: Sequence[str] | Any = (), source: str = "", description: str = "",
+                   closure_names: Sequence[tuple[str, str]] | None = None,
+                   geometry: Callable[[Any], Any] | None = None, exact: bool | None = None,
+                   mimic: dict | None = None, fix_base: bool = False) -> Mechanism:
+    """Mechanism of a ``pin.Model`` with loop-closure constraints (SPEC 4.3).
+
+    Parameters
+    ----------
+    model : pin.Model
+        Kinematic tree; its neutral configuration is the reference ``q = 0``.
+        ``JointModelMimic`` joints (``pin.transformJointIntoMimic``, URDF
+        parsed with ``mimic=True``) become mimic joints.
+    constraint_models : sequence, dict or pair
+        Constraints as Pinocchio 4 hands them out: a list of
+        ``pin.RigidConstraintModel`` (``CONTACT_3D`` / ``CONTACT_6D``),
+        ``pin.PointAnchorConstraintModel`` (3d), ``pin.FrameAnchorConstraintModel``
+        (6d) or generic ``pin.ConstraintModel`` wrapping them; the
+        ``(point anchors, frame anchors)`` pair of
+        ``pin.buildModelAndConstraintsFromMJCF``; or the dict of
+        ``pin.buildModelsAndConstraintsFromMJCF`` (its bilateral point and weld
+        constraints are read, see :func:`constraint_list`).  Each closes one
+        loop between ``joint1``/``placement1`` (frame A) and ``joint2``/
+        ``placement2`` (frame B); a ``desired_contact_placement`` other than
+        the identity is refused.
+    name, source, description : str
+    actuated : sequence of str or ActuationModel
+        Actuated joint names (joints of ``model``), or Gepetto's
+        ``ActuationModel`` (its ``mot_joints_names`` / ``idMotJoints``).
+    closure_names : sequence of (str, str), optional
+        Frame names of each closure, for loop names and messages.
+    geometry : callable, optional
+        ``geometry(geometry_type) -> pin.GeometryModel`` for :meth:`RobotModel.visual_model`.
+    exact : bool, optional
+        Store the screws as exact rationals.  Default: exactly when every
+        entry is a short binary fraction (``k / 2**m``, ``m <= 12``, as for
+        a model written with integer or half-integer coordinates and axis-aligned
+        frames), so that such models are analysed exactly like TOML models.
+    mimic : dict, optional
+        ``{mimic joint: (leader joint, multiplier, offset)}`` for coupled
+        joints that the ``pin.Model`` holds as ordinary joints (the URDF
+        reader passes its ``<mimic>`` tags: Pinocchio's own mimic joints need
+        the leader before the mimic in the tree order, which e.g. Talos'
+        grippers do not satisfy).
+    fix_base : bool
+        A free-flyer root joint is fixed at its neutral placement (the model's
+        reference); without it such a root is refused.
+
+    Returns
+    -------
+    Mechanism
+        Joints in Pinocchio's joint order (spherical/universal joints expanded
+        in place, closure spherical joints last), one loop per constraint,
+        mimic joints in ``mechanism.mimics``, joint limits in
+        ``mechanism.limits``, ``robot`` a :class:`RobotModel`.
+
+    Examples
+    --------
+    >>> import pinocchio as pin
+    >>> m = pin.Model()
+    >>> j = m.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "a")
+    >>> from_pinocchio(m).screw_array().tolist()
+    [[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]]
+    """
+    pin = _pin()
+    where = source or name or "pin.Model"
+    constraint_models = constraint_list(constraint_models, where)
+    model, constraint_models = _fixed_base(model, constraint_models, fix_base, where)
+    actuated = actuated_names(actuated, model, where)
+    mimic = dict(mimic or {})
+    data = model.createData()
+    qref = _reference(model, mimic, where)
+    pin.computeJointJacobians(model, data, qref)
+    pin.updateFramePlacements(model, data)
+    bodies = _body_names(model)
+    t = _read_tree(model, data, bodies, mimic, where)
+
+    # revolute triples written in the URDF as a ball joint; actuated ones are
+    # real joints whose Euler singularity is physical, so they are left alone
+    t.groups.extend(g for g in _revolute_triples(model, t.per_pin, t.raw, t.jmap)
+                    if not any(t.joints[i].name in actuated for i in g))
+
+    def path_to(jid: int) -> list[int]:
+        out: list[int] = []
+        for a in list(model.supports[jid])[1:]:
+            out.extend(t.per_pin[a])
+        return out
+
+    tree_paths, mimic_paths = [], [None] * len(t.mimics)
+    for jid in range(1, model.njoints):
+        full = path_to(jid)
+        for k, i in enumerate(t.per_pin[jid]):
+            path = tuple(full[:len(full) - len(t.per_pin[jid]) + k + 1])
+            if i >= 0:
+                tree_paths.append(path)
+            else:
+                mimic_paths[-i - 1] = path
+    closures, loop_seqs, extra = _closure_loops(model, data, bodies, t, constraint_models, closure_names, where, path_to)
+    tree_paths.extend(extra)
+
+    for name_, y in zip([j.name for j in t.joints] + [mi[0] for mi in t.mimics], t.raw + [mi[2] for mi in t.mimics]):
+        check_numbers(y, f"{where}: joint '{one_line(name_)}' screw")   # a nan/huge placement built in Python
+    scale = max([1.0] + [float(np.max(np.abs(y))) for y in t.raw])
+    screws, exact = _rounded(t.raw + [mi[2] for mi in t.mimics], exact, where, scale)
+    joints = [Joint(j.name, j.type, s, j.bodies) for j, s in zip(t.joints, screws)]
+    mimics = _mimic_joints(model, t, screws[len(t.raw):], where)
+    loops = _loops(loop_seqs, mimics)
+    names = [j.name for j in joints] + [m.name for m in mimics]
     dup = next((x for x in names if names.count(x) > 1), None)
     if dup is not None:
         raise ModelError(f"{where}: joint name '{dup}' occurs twice after expanding spherical joints")
     for a in actuated:
         if a not in model.names:
             raise ModelError(f"{where}: name_mot: '{a}' is not a joint of the model")
-    robot = RobotModel(model, tuple(closures), tuple(jmap), tuple(tree_paths), tuple(groups), source, geometry)
+    # an actuated mimic joint is driven through its leader (it has no variable of its own)
+    lead = {mi.name: joints[mi.leader].name for mi in mimics}
+    actuated = list(dict.fromkeys(lead.get(a, a) for a in actuated))
+    mimic_map = tuple((mi[7], mimics[k].leader, mi[4], mi[5]) for k, mi in enumerate(t.mimics) if not mi[8])
+    robot = RobotModel(model, tuple(closures), tuple(t.jmap), tuple(tree_paths), tuple(t.groups), source, geometry,
+                       mimic_paths=tuple(mimic_paths), mimic_map=mimic_map)
+    limits = tuple(t.limits) if any(l is not None for l in t.limits) else ()
     return Mechanism(name=name or model.name or "robot", joints=tuple(joints), loops=tuple(loops),
-                     description=description, source=source, actuated=tuple(actuated), robot=robot)
+                     description=description, source=source, actuated=tuple(actuated), robot=robot,
+                     mimics=tuple(mimics), limits=limits)
 
 
 def _dyadic(v: float) -> sp.Rational | None:
@@ -510,7 +689,7 @@ def _revolute_triples(model, per_pin: list[list[int]], raw: list[np.ndarray], jm
         children[model.parents[j]].append(j)
 
     def revolute(j: int) -> bool:
-        return len(per_pin[j]) == 1 and jmap[per_pin[j][0]].kind in ("revolute", "unbounded")
+        return len(per_pin[j]) == 1 and per_pin[j][0] >= 0 and jmap[per_pin[j][0]].kind in ("revolute", "unbounded")
 
     out = []
     taken: set = set()
@@ -539,21 +718,157 @@ def _revolute_triples(model, per_pin: list[list[int]], raw: list[np.ndarray], jm
     return out
 
 
-def _constraint_kind(cm, where: str, c: int) -> str:
+_CLOSURE_TYPES = {"PointAnchorConstraintModel": "3d", "FrameAnchorConstraintModel": "6d"}
+
+
+def constraint_list(constraints: Any, where: str = "pin.Model") -> list:
+    """The loop-closure constraints of what Pinocchio 4 hands out, as one flat list.
+
+    Accepts a list of constraint models (``RigidConstraintModel``,
+    ``PointAnchorConstraintModel``, ``FrameAnchorConstraintModel``, generic
+    ``pin.ConstraintModel``), the ``(point anchors, frame anchors)`` pair of
+    ``pin.buildModelAndConstraintsFromMJCF`` (any tuple of such lists), or the
+    dict of ``pin.buildModelsAndConstraintsFromMJCF`` (its ``*anchor*`` lists;
+    joint-limit and friction constraints are not loop closures and are left out).
+    Generic ``pin.ConstraintModel`` wrappers are unwrapped (``extract()``).
+    """
+    if constraints is None:
+        return []
+    if hasattr(constraints, "joint1_id") or type(constraints).__name__ == "ConstraintModel":
+        constraints = [constraints]             # one constraint model on its own
+    if isinstance(constraints, dict):
+        out = []
+        for key, value in constraints.items():
+            if "anchor" in str(key) or "rigid" in str(key):
+                out.extend(constraint_list(list(value), where))
+        return out
+    out = []
+    for c in list(constraints):
+        if hasattr(c, "joint1_id") or type(c).__name__ == "ConstraintModel":
+            out.append(c.extract() if type(c).__name__ == "ConstraintModel" else c)
+        elif isinstance(c, (str, bytes)) or not hasattr(c, "__iter__"):
+            raise ModelError(f"{where}: unsupported constraint model {type(c).__name__} "
+                             "(expected RigidConstraintModel, PointAnchorConstraintModel, FrameAnchorConstraintModel)")
+        else:
+            out.extend(constraint_list(c, where))        # a list inside the pair / tuple
+    return out
+
+
+def _constraint_frames(cm, where: str, c: int):
+    """``(kind, (joint1, placement1), (joint2, placement2))`` of a closure; refuses desired offsets."""
     pin = _pin()
+    label = f"constraint {c + 1}" + (f" '{cm.name}'" if getattr(cm, "name", "") else "")
     if isinstance(cm, pin.RigidConstraintModel):
         if cm.type == pin.ContactType.CONTACT_3D:
-            return "3d"
-        if cm.type == pin.ContactType.CONTACT_6D:
-            return "6d"
-        raise ModelError(f"{where}: constraint {c + 1}: unsupported contact type {cm.type}")
-    cls = type(cm).__name__
-    if cls == "PointAnchorConstraintModel":
-        return "3d"
-    if cls == "FrameAnchorConstraintModel":
-        return "6d"
-    raise ModelError(f"{where}: constraint {c + 1}: unsupported constraint model {cls} "
-                     "(expected RigidConstraintModel, PointAnchorConstraintModel, FrameAnchorConstraintModel)")
+            kind = "3d"
+        elif cm.type == pin.ContactType.CONTACT_6D:
+            kind = "6d"
+        else:
+            raise ModelError(f"{where}: {label}: unsupported contact type {cm.type}")
+        desired = np.array(cm.desired_contact_placement.homogeneous)
+        if float(np.max(np.abs(desired - np.eye(4)))) > 1e-12:
+            raise UnsupportedError(f"{where}: {label}: desired_contact_placement is not the identity; a loop "
+                                   "closure makes frames A and B coincide (move frame B by it instead)")
+    else:
+        cls = type(cm).__name__
+        if cls not in _CLOSURE_TYPES:
+            raise ModelError(f"{where}: {label}: unsupported constraint model {cls} (expected RigidConstraintModel, "
+                             "PointAnchorConstraintModel, FrameAnchorConstraintModel)")
+        kind = _CLOSURE_TYPES[cls]
+        offset = np.asarray(getattr(cm, "desired_constraint_offset", np.zeros(1)), dtype=float)
+        if offset.size and float(np.max(np.abs(offset))) > 1e-12:
+            raise UnsupportedError(f"{where}: {label}: desired_constraint_offset is not zero; a loop closure makes "
+                                   "frames A and B coincide (move frame B by it instead)")
+    return (kind, (int(cm.joint1_id), _homog(cm.joint1_placement)), (int(cm.joint2_id), _homog(cm.joint2_placement)))
+
+
+def actuated_names(actuated: Any, model, where: str = "pin.Model") -> list[str]:
+    """Actuated joint names from names, or from Gepetto's ``ActuationModel`` (``mot_joints_names`` / ``mot_joints_ids``)."""
+    if actuated is None:
+        return []
+    if isinstance(actuated, str):
+        return [actuated]
+    for attr in ("mot_joints_names",):
+        if hasattr(actuated, attr):
+            return [str(n) for n in getattr(actuated, attr)]
+    for attr in ("mot_joints_ids", "idMotJoints"):
+        if hasattr(actuated, attr):
+            ids = [int(i) for i in getattr(actuated, attr)]
+            if any(not 0 < i < model.njoints for i in ids):
+                raise ModelError(f"{where}: ActuationModel names joint ids outside the model")
+            return [model.names[i] for i in ids]
+    try:
+        names = list(actuated)
+    except TypeError:
+        raise ModelError(f"{where}: actuated: expected joint names or an ActuationModel, "
+                         f"got {type(actuated).__name__}") from None
+    if not all(isinstance(n, str) for n in names):
+        raise ModelError(f"{where}: actuated: expected joint names")
+    return names
+
+
+def _without_root(model, root: int, placement):
+    """Copy of ``model`` without joint ``root`` (a root joint), its body welded to the universe at ``placement``.
+
+    Written out instead of ``pin.buildReducedModel``, which needs a frame per
+    joint (hand-built models have none).
+    """
+    pin = _pin()
+    new = pin.Model()
+    new.name = model.name
+    ids = {0: 0, root: 0}
+    for jid in range(1, model.njoints):
+        if jid == root:
+            new.appendBodyToJoint(0, model.inertias[jid], placement)
+            continue
+        parent = model.parents[jid]
+        M = placement * model.jointPlacements[jid] if parent == root else model.jointPlacements[jid]
+        nid = new.addJoint(ids[parent], model.joints[jid], M, model.names[jid])
+        new.appendBodyToJoint(nid, model.inertias[jid], pin.SE3.Identity())
+        new.lowerPositionLimit[new.joints[nid].idx_q:new.joints[nid].idx_q + new.joints[nid].nq] = \
+            model.lowerPositionLimit[model.joints[jid].idx_q:model.joints[jid].idx_q + model.joints[jid].nq]
+        new.upperPositionLimit[new.joints[nid].idx_q:new.joints[nid].idx_q + new.joints[nid].nq] = \
+            model.upperPositionLimit[model.joints[jid].idx_q:model.joints[jid].idx_q + model.joints[jid].nq]
+        ids[jid] = nid
+    for f in list(model.frames)[1:]:
+        if f.type == pin.FrameType.JOINT and f.parentJoint == root:
+            continue
+        pj = ids[f.parentJoint]
+        M = placement * f.placement if f.parentJoint == root else f.placement
+        new.addFrame(pin.Frame(f.name, pj, 0, M, f.type, f.inertia), False)
+    return new
+
+
+def _fixed_base(model, constraints: list, fix_base: bool, where: str):
+    """Fix a free-flyer root at its neutral placement (``fix_base``), re-attaching the constraints; else refuse it."""
+    pin = _pin()
+    roots = [j for j in range(1, model.njoints)
+             if model.parents[j] == 0 and model.joints[j].shortname() == "JointModelFreeFlyer"]
+    if not roots:
+        return model, constraints
+    jid = roots[0]
+    if not fix_base:
+        raise ModelError(f"{where}: joint '{model.names[jid]}' is a free-flyer root (floating, not a lower pair); "
+                         "fix it at its placement with --fix-base (Python: fix_base=True)")
+    q = pin.neutral(model)
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    reduced = _without_root(model, jid, data.oMi[jid])
+    out = []
+    for cm in constraints:
+        ends = []
+        for j, M in ((int(cm.joint1_id), cm.joint1_placement), (int(cm.joint2_id), cm.joint2_placement)):
+            if j == jid:
+                ends.append((0, data.oMi[jid] * M))
+            else:
+                ends.append((reduced.getJointId(model.names[j]), pin.SE3(M)))
+        kind, _, _ = _constraint_frames(cm, where, len(out))
+        ctype = pin.ContactType.CONTACT_3D if kind == "3d" else pin.ContactType.CONTACT_6D
+        new = pin.RigidConstraintModel(ctype, reduced, ends[0][0], ends[0][1], ends[1][0], ends[1][1],
+                                       pin.ReferenceFrame.LOCAL)
+        new.name = getattr(cm, "name", "")
+        out.append(new)
+    return reduced, out
 
 
 # ------------------------------------------------------ world screws (POE)
@@ -571,17 +886,30 @@ def world_screws(mech: Mechanism, q: Sequence[float] | None = None) -> np.ndarra
     q = mech.configuration(q)
     out = np.empty((mech.n, 6))
     for i, path in enumerate(robot.tree_paths):
-        g = np.eye(4)
-        for k in path:
-            g = g @ exp_screw(Y[k], q[k])
-        out[i] = Ad(g) @ Y[i]
+        out[i] = Ad(path_transform(mech, path, q)) @ Y[i]
     return out
 
 
-def _tree_transform(Y: np.ndarray, q: np.ndarray, path: Sequence[int]) -> np.ndarray:
+def mimic_world_screws(mech: Mechanism, q: Sequence[float] | None = None) -> np.ndarray:
+    """World screws ``S_m(q)`` of the mimic joints along the tree; shape ``(len(mech.mimics), 6)``."""
+    robot = mech.robot
+    q = mech.configuration(q)
+    out = np.empty((len(mech.mimics), 6))
+    for k, (mi, path) in enumerate(zip(mech.mimics, robot.mimic_paths)):
+        out[k] = Ad(path_transform(mech, path, q)) @ np.array([float(e) for e in mi.screw])
+    return out
+
+
+def path_transform(mech: Mechanism, path: Sequence[int], q: np.ndarray) -> np.ndarray:
+    """``prod exp(q_k Y_k)`` along a tree path (entries ``-(k+1)``: mimic ``k``, ``exp(a q_leader Y_m)``)."""
+    Y = mech.screw_array()
     g = np.eye(4)
     for k in path:
-        g = g @ exp_screw(Y[k], q[k])
+        if k >= 0:
+            g = g @ exp_screw(Y[k], q[k])
+        else:
+            mi = mech.mimics[-k - 1]
+            g = g @ exp_screw(np.array([float(e) for e in mi.screw]), float(mi.multiplier) * q[mi.leader])
     return g
 
 
@@ -800,6 +1128,7 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
             for i, jm in enumerate(robot.joint_map):
                 if jm.kind == "spherical":
                     span[i] = [k for k, o in enumerate(robot.joint_map) if o.pin_joint == jm.pin_joint]
+            mcols = _pin_mimic_columns(m, data)
             cols: dict[int, np.ndarray] = {}
             for i in pincol:
                 if i in span:
@@ -815,7 +1144,8 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
                 PA = oMA @ inverse_transform(c.world_A0)
                 LS = m.loop_screws(l, qq)
                 for k, (j, sg) in enumerate(zip(loop.joints, loop.signs)):
-                    ref = cols.get(j, Sw[j])
+                    mk = loop.mimic[k] if loop.mimic else -1
+                    ref = cols.get(j, Sw[j]) if mk < 0 else float(m.mimics[mk].multiplier) * mcols[mk]
                     note(0, float(np.max(np.abs(sg * (Ad(PA) @ LS[k]) - ref))),
                          f"sample {s}, loop '{loop.name}', joint '{m.joints[j].name}'")
                 f = m.loop_transform(l, qq)
@@ -847,3 +1177,44 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
                      f"sample {s}, loop '{loop.name}' residual")
         mode = "screw chains"
     return CheckResult(mech.source or mech.name, len(qs), worst[0], worst[1], scale, tol, worst[2], mode)
+
+
+def _pin_mimic_columns(mech: Mechanism, data) -> list[np.ndarray]:
+    """Pinocchio's world screw of every mimic joint at the configuration of ``data`` (omega first).
+
+    Mimic joints held as ordinary joints: their own Jacobian column; native
+    ``JointModelMimic``: Pinocchio adds ``a S_m`` to the leader's column, so it
+    is the leader's column in the mimic's Jacobian minus that in its parent's.
+    """
+    pin = _pin()
+    robot = mech.robot
+    model = robot.model
+    out = []
+    for k, mi in enumerate(mech.mimics):
+        name = mi.name
+        jid = model.getJointId(name)
+        J = np.array(pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD)).reshape(6, -1)
+        if any(j == jid for j, _, _, _ in robot.mimic_map):
+            out.append(_swap(J[:, model.joints[jid].idx_v]))
+            continue
+        leader = robot.joint_map[mi.leader].pin_joint
+        col = model.joints[leader].idx_v
+        par = model.parents[jid]
+        Jp = np.array(pin.getJointJacobian(model, data, par, pin.ReferenceFrame.WORLD)).reshape(6, -1) if par \
+            else np.zeros_like(J)
+        out.append(_swap(J[:, col] - Jp[:, col]) / float(mi.multiplier))
+    return out
+
+
+def check_command(mech: Mechanism, args: Any, q: Sequence[float] | None) -> int:
+    """``pinlocal check MODEL``: print the largest deviations; exit 1 above tolerance, else 0."""
+    samples = int(getattr(args, "samples", 20) or 0)
+    if samples < 0:
+        raise ModelError(f"{mech.source or mech.name}: --samples {samples}: must be >= 0")
+    res = check(mech, samples=samples, seed=int(getattr(args, "seed", 0) or 0), q=q, tol=getattr(args, "tol", None))
+    if getattr(args, "json", False):
+        json.dump(res.to_json(), sys.stdout, separators=(",", ":"))
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(res.text() + "\n")
+    return 0 if res.ok else 1

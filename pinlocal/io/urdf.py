@@ -24,7 +24,7 @@ joints as revolute triples, the Pinocchio model kept on ``mechanism.robot``).
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import contextlib
 import os
@@ -177,14 +177,22 @@ def _xml_root(path: str, tag: str, kind: str) -> ET.Element:
     return root
 
 
-def _precheck(path: str) -> None:
-    """Refuse, with one line naming the joint, what Pinocchio's URDF parser would accept silently or noisily."""
+def _precheck(path: str, fix_base: bool = False) -> dict[str, tuple[str, float, float]]:
+    """Refuse, with one line naming the joint, what Pinocchio's URDF parser would accept silently or noisily.
+
+    Returns the ``<mimic>`` couplings: ``{joint: (leader, multiplier, offset)}``.
+    """
     root = _xml_root(path, "robot", "a URDF")
     links = {l.get("name") for l in root.findall("link")}
+    joints = {j.get("name", "?"): j.get("type", "?") for j in root.findall("joint")}
+    mimic: dict[str, tuple[str, float, float]] = {}
     for j in root.findall("joint"):
         name, jtype = j.get("name", "?"), j.get("type", "?")
+        if jtype == "floating" and fix_base:
+            continue            # a floating root, fixed at its placement by from_pinocchio(fix_base=True)
         if jtype in ("floating", "planar"):
-            raise ModelError(f"{path}: joint '{name}' has unsupported type {jtype} (not a lower pair)")
+            hint = " (a floating base can be fixed at its placement with --fix-base)" if jtype == "floating" else ""
+            raise ModelError(f"{path}: joint '{name}' has unsupported type {jtype} (not a lower pair){hint}")
         if jtype not in ("revolute", "continuous", "prismatic", "fixed"):
             raise ModelError(f"{path}: joint '{name}' has unknown type '{jtype}'")
         for tag in ("parent", "child"):
@@ -200,12 +208,24 @@ def _precheck(path: str) -> None:
             el = j.find("axis")
             if el is not None and el.get("xyz") is not None:
                 nonzero_axis(xml_numbers(el.get("xyz"), 3, ""), f"{path}: joint '{one_line(name)}' <axis xyz>")
-        if j.find("mimic") is not None:
-            raise UnsupportedError(f"{path}: joint '{name}' mimics joint '{j.find('mimic').get('joint')}': coupled "
-                                   "joints are not independent lower pairs (remove <mimic> to treat it as one)")
+        mi = j.find("mimic")
+        if mi is not None:
+            leader = mi.get("joint")
+            if leader not in joints:
+                raise ModelError(f"{path}: joint '{one_line(name)}': <mimic joint='{one_line(str(leader))}'> "
+                                 "is not a joint of the file")
+            try:
+                a, b = float(mi.get("multiplier", "1")), float(mi.get("offset", "0"))
+            except ValueError:
+                raise ModelError(f"{path}: joint '{name}': <mimic> multiplier/offset must be numbers") from None
+            if jtype == "fixed" or joints[leader] == "fixed":
+                raise ModelError(f"{path}: joint '{name}': <mimic> of or by a fixed joint")
+            mimic[name] = (leader, a, b)
+    return mimic
 
 
-def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None) -> Mechanism:
+def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None,
+              fix_base: bool = False) -> Mechanism:
     """Read a URDF and its closure YAML as a :class:`Mechanism` (SPEC 4.2).
 
     Parameters
@@ -214,6 +234,8 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
         The URDF file.
     closures : str, optional
         The closure YAML (default: :func:`sidecar_path`).
+    fix_base : bool
+        Fix a floating root joint at its placement (else it is refused).
 
     Returns
     -------
@@ -232,7 +254,7 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
     spec = read_closure_yaml(ypath)
     if not spec["closed_loop"]:
         raise ModelError(f"{ypath}: closed_loop is empty: a model needs at least one loop closure")
-    _precheck(path)
+    mimic = _precheck(path, fix_base)
     try:
         with _quiet_stderr() as captured:
             model0 = pin.buildModelFromUrdf(path)
@@ -282,12 +304,7 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
             raise ModelError(f"{ypath}: name_mot '{mot}' is not a joint of {path}")
 
     folder = os.path.dirname(os.path.abspath(path))
-
-    def geometry(gtype):
-        geom = pin.buildGeomFromUrdf(model0, path, gtype, package_dirs=[folder])
-        if locked:
-            _, geom = pin.buildReducedModel(model0, geom, locked, pin.neutral(model0))
-        return geom
+    geometry = UrdfGeometry(path, folder, tuple(model0.names[j] for j in locked))
 
     desc = (f"URDF {os.path.basename(path)} with closures {os.path.basename(ypath)}: "
             f"{len(constraints)} closure(s) ({', '.join(spec['type']) or 'none'}), "
@@ -298,6 +315,31 @@ def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None
     for out in spec["outputs"]:
         if not model.existFrame(out):
             raise ModelError(f"{ypath}: outputs '{out}' is not a link or frame of {path}")
-    mech = from_pinocchio(model, constraints, name=name, actuated=spec["name_mot"],
-                          source=path, description=desc, closure_names=spec["closed_loop"], geometry=geometry)
+    if mimic:
+        desc += f", {len(mimic)} mimic joint(s)"
+    mech = from_pinocchio(model, constraints, name=name, actuated=spec["name_mot"], source=path, description=desc,
+                          closure_names=spec["closed_loop"], geometry=geometry, mimic=mimic, fix_base=fix_base)
     return replace(mech, outputs=tuple(spec["outputs"])) if spec["outputs"] else mech
+
+
+@dataclass(frozen=True)
+class UrdfGeometry:
+    """Builds the geometry model of a URDF on demand (a plain object, so that robot models pickle).
+
+    ``UrdfGeometry(path, folder, locked)(pin.GeometryType.VISUAL)``: meshes
+    resolved beside the URDF, the joints ``locked`` (YAML ``FIXED``) merged.
+    """
+
+    path: str
+    folder: str
+    locked: tuple[str, ...] = ()
+
+    def __call__(self, gtype):
+        pin = _pin()
+        with _quiet_stderr():
+            model0 = pin.buildModelFromUrdf(self.path)
+        geom = pin.buildGeomFromUrdf(model0, self.path, gtype, package_dirs=[self.folder])
+        if self.locked:
+            ids = [model0.getJointId(n) for n in self.locked]
+            _, geom = pin.buildReducedModel(model0, geom, ids, pin.neutral(model0))
+        return geom
