@@ -57,6 +57,8 @@ def load_model(args: argparse.Namespace):
     options: dict[str, Any] = {}
     if getattr(args, "closures", None):
         options["closures"] = args.closures
+    if getattr(args, "fix_base", False):
+        options["fix_base"] = True
     mech = io.load(args.model, **options)
     values = _parse_set(getattr(args, "set", None))
     if values:
@@ -168,6 +170,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     if samples < 0:
         raise ModelError(f"{mech.source or mech.name}: --samples {samples}: must be >= 0")
     res = check(mech, samples=samples, seed=int(getattr(args, "seed", 0) or 0), q=q, tol=getattr(args, "tol", None))
+    if str(mech.source).lower().endswith(".urdf"):
+        from .io.urdf_tree import urdf_tree_differences     # the second, independent URDF parse (yourdfpy)
+        res.tree = urdf_tree_differences(mech)
     if getattr(args, "json", False):
         json.dump(res.to_json(), sys.stdout, separators=(",", ":"))
         sys.stdout.write("\n")
@@ -283,6 +288,8 @@ def _common(p: argparse.ArgumentParser, json_flag: bool = True) -> None:
                    help="relative tolerance of rank/zero decisions in floating mode (0 < T < 1)")
     p.add_argument("--max-seconds", type=float, default=None, metavar="S",
                    help="stop with a clear message after S seconds of computing (default: no limit)")
+    p.add_argument("--fix-base", action="store_true",
+                   help="URDF/MJCF: fix a floating (free-flyer) root joint at its placement")
     p.add_argument("--hold", metavar="inputs|A,B",
                    help="with --assemble: keep these joints (or the model's inputs) at their start values")
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S",

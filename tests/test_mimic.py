@@ -179,3 +179,16 @@ def test_true_talos_grippers_are_mimic_joints_and_it_assembles():
     assert check(a, samples=3).ok
     res = analyze(a)
     assert res.differential_dof == a.n - res.rank
+
+
+def test_show_traces_a_mimic_linkage(tmp_path):
+    from pinlocal.cli import main
+    from pinlocal.motions import LoopClosure
+    path = _urdf(tmp_path, a="1")
+    out = tmp_path / "page.html"
+    assert main(["show", path, "--html", str(out)]) == 0 and out.stat().st_size > 0
+    # the motion shown keeps the coupling: Pinocchio's frames close along the traced parallelogram motion
+    m = pinlocal.load(path)
+    q = np.array([0.2, -0.2, 0.2])
+    assert LoopClosure.at(m).residual(q).max() < 1e-12
+    assert check(m, q=q, samples=0).ok

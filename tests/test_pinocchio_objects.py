@@ -109,3 +109,30 @@ def test_robot_models_and_mechanisms_pickle():
     assert back.robot.visual_model() is not None or mech.robot.visual_model() is None
     q = np.random.default_rng(0).uniform(-1, 1, mech.n)
     np.testing.assert_allclose(back.robot.pin_configuration(q), mech.robot.pin_configuration(q))
+
+
+def test_cli_fix_base_on_an_mjcf_free_joint(tmp_path, capsys):
+    from test_mjcf import FOURBAR_CONNECT
+    from pinlocal.cli import main
+    plain = tmp_path / "plain.xml"
+    plain.write_text(FOURBAR_CONNECT)
+    free = tmp_path / "free.xml"
+    free.write_text(FOURBAR_CONNECT.replace('<body name="base">', '<body name="base">'
+                                                                 '<freejoint name="float"/>'))
+    assert main(["analyze", str(free)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--fix-base" in err[0]
+    a = pinlocal.load(str(free), fix_base=True)
+    b = pinlocal.load(str(plain))
+    assert a.joint_names == b.joint_names and a.closure_residual() < 1e-12
+    assert check(a, samples=3).ok
+    assert main(["analyze", str(free), "--fix-base", "--json"]) == 0
+
+
+def test_readme_pinocchio_objects_example_runs(monkeypatch, capsys):
+    import re
+    text = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read()
+    code = next(c for c in re.findall(r"```python\n(.*?)```", text, re.S) if "buildModelsAndConstraintsFromMJCF" in c)
+    monkeypatch.chdir(ROOT)
+    exec(compile(code, "README.md", "exec"), {})
+    assert capsys.readouterr().out.split() == ["4", "1", "regular"]

@@ -25,7 +25,7 @@ from .urdf import _quiet_stderr, _xml_root
 __all__ = ["load_mjcf"]
 
 
-def _precheck(path: str) -> list[str]:
+def _precheck(path: str, fix_base: bool = False) -> list[str]:
     """Refuse what Pinocchio would misread; return the names of the equality constraints in file order."""
     root = _xml_root(path, "mujoco", "an MJCF")
     for wb in root.findall("worldbody"):
@@ -34,11 +34,13 @@ def _precheck(path: str) -> list[str]:
             names = ", ".join(b.get("name", "?") for b in bodies)
             raise ModelError(f"{path}: <worldbody> has {len(bodies)} top-level bodies ({names}); Pinocchio's MJCF "
                              "parser reads only the first: wrap them in one body without a joint at the origin")
+    hint = " (a floating base can be fixed at its placement with --fix-base)"
     for free in root.iter("freejoint"):
-        raise ModelError(f"{path}: <freejoint> '{free.get('name', '')}' is floating (not a lower pair)")
+        if not fix_base:
+            raise ModelError(f"{path}: <freejoint> '{free.get('name', '')}' is floating (not a lower pair){hint}")
     for j in root.iter("joint"):
-        if j.get("type") == "free":
-            raise ModelError(f"{path}: joint '{j.get('name', '')}' has unsupported type floating (type=\"free\")")
+        if j.get("type") == "free" and not fix_base:
+            raise ModelError(f"{path}: joint '{j.get('name', '')}' has unsupported type floating (type=\"free\"){hint}")
     for el in root.iter():
         for attr in ("pos", "quat", "axis", "euler", "axisangle", "anchor", "relpose", "xyaxes", "zaxis"):
             if el.get(attr) is not None:
@@ -56,8 +58,10 @@ def _precheck(path: str) -> list[str]:
     return names
 
 
-def load_mjcf(path: str | os.PathLike, closures: str | None = None) -> Mechanism:
+def load_mjcf(path: str | os.PathLike, closures: str | None = None, fix_base: bool = False) -> Mechanism:
     """Read an MJCF file as a :class:`Mechanism` (``connect`` = 3d, ``weld`` = 6d closures).
+
+    ``fix_base`` fixes a free-joint root at its placement (else it is refused).
 
     Returns
     -------
@@ -72,7 +76,7 @@ def load_mjcf(path: str | os.PathLike, closures: str | None = None) -> Mechanism
         raise ModelError(f"{path}: --closures applies to URDF models; MJCF closures are its <equality> section")
     if not os.path.isfile(path):
         raise ModelError(f"{path}: no such file")
-    names = _precheck(path)
+    names = _precheck(path, fix_base)
     try:
         with _quiet_stderr() as captured:
             out = pin.buildModelAndLegacyConstraintsFromMJCF(path)
@@ -91,7 +95,7 @@ def load_mjcf(path: str | os.PathLike, closures: str | None = None) -> Mechanism
 
     desc = f"MJCF {os.path.basename(path)}: {len(constraints)} equality closure(s)"
     return from_pinocchio(model, constraints, name=model.name or os.path.basename(path), source=path,
-                          description=desc, geometry=geometry)
+                          description=desc, geometry=geometry, fix_base=fix_base)
 
 
 @dataclass(frozen=True)

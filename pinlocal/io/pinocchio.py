@@ -554,17 +554,11 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
         ``JointModelMimic`` joints (``pin.transformJointIntoMimic``, URDF
         parsed with ``mimic=True``) become mimic joints.
     constraint_models : sequence, dict or pair
-        Constraints as Pinocchio 4 hands them out: a list of
-        ``pin.RigidConstraintModel`` (``CONTACT_3D`` / ``CONTACT_6D``),
-        ``pin.PointAnchorConstraintModel`` (3d), ``pin.FrameAnchorConstraintModel``
-        (6d) or generic ``pin.ConstraintModel`` wrapping them; the
-        ``(point anchors, frame anchors)`` pair of
-        ``pin.buildModelAndConstraintsFromMJCF``; or the dict of
-        ``pin.buildModelsAndConstraintsFromMJCF`` (its bilateral point and weld
-        constraints are read, see :func:`constraint_list`).  Each closes one
-        loop between ``joint1``/``placement1`` (frame A) and ``joint2``/
-        ``placement2`` (frame B); a ``desired_contact_placement`` other than
-        the identity is refused.
+        Constraints as Pinocchio 4 hands them out (:func:`constraint_list`: lists of
+        Rigid (3D/6D), PointAnchor (3d), FrameAnchor (6d) or generic ConstraintModel, the
+        pair of ``buildModelAndConstraintsFromMJCF``, the dict of ``buildModelsAndConstraintsFromMJCF``).
+        Each closes one loop between ``joint1``/``placement1`` (frame A) and
+        ``joint2``/``placement2`` (frame B); desired offsets are refused.
     name, source, description : str
     actuated : sequence of str or ActuationModel
         Actuated joint names (joints of ``model``), or Gepetto's
@@ -654,8 +648,7 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
     for a in actuated:
         if a not in model.names:
             raise ModelError(f"{where}: name_mot: '{a}' is not a joint of the model")
-    # an actuated mimic joint is driven through its leader (it has no variable of its own)
-    lead = {mi.name: joints[mi.leader].name for mi in mimics}
+    lead = {mi.name: joints[mi.leader].name for mi in mimics}    # an actuated mimic is driven by its leader
     actuated = list(dict.fromkeys(lead.get(a, a) for a in actuated))
     mimic_map = tuple((mi[7], mimics[k].leader, mi[4], mi[5]) for k, mi in enumerate(t.mimics) if not mi[8])
     robot = RobotModel(model, tuple(closures), tuple(t.jmap), tuple(tree_paths), tuple(t.groups), source, geometry,
@@ -1039,23 +1032,32 @@ class CheckResult:
     tol: float
     worst: str = ""
     mode: str = "robot"
+    tree: tuple | None = None
 
     @property
     def ok(self) -> bool:
-        return max(self.screw_deviation, self.residual_deviation) <= self.tol * self.scale
+        return (max(self.screw_deviation, self.residual_deviation) <= self.tol * self.scale
+                and not (self.tree and self.tree[1]))
 
     def to_json(self) -> dict:
         return {"model": self.model, "mode": self.mode, "samples": self.samples,
                 "screw_deviation": self.screw_deviation, "residual_deviation": self.residual_deviation,
                 "max_deviation": max(self.screw_deviation, self.residual_deviation),
-                "scale": self.scale, "tol": self.tol, "ok": self.ok, "worst": self.worst}
+                "scale": self.scale, "tol": self.tol, "ok": self.ok, "worst": self.worst,
+                "urdf_tree": None if self.tree is None else {"joints": self.tree[0], "differences": list(self.tree[1])}}
 
     def text(self) -> str:
         status = "OK" if self.ok else "FAILED"
-        return (f"{one_line(self.model)}: {self.samples} configurations ({self.mode}), max screw deviation "
-                f"{self.screw_deviation:.3g}, max loop residual deviation {self.residual_deviation:.3g} "
-                f"(tolerance {self.tol:g} x scale {self.scale:.3g}): {status}"
-                + (f"; worst at {one_line(self.worst)}" if self.worst and not self.ok else ""))
+        out = (f"{one_line(self.model)}: {self.samples} configurations ({self.mode}), max screw deviation "
+               f"{self.screw_deviation:.3g}, max loop residual deviation {self.residual_deviation:.3g} "
+               f"(tolerance {self.tol:g} x scale {self.scale:.3g}): {status}"
+               + (f"; worst at {one_line(self.worst)}" if self.worst and not self.ok else ""))
+        if self.tree is not None:
+            n, diffs = self.tree
+            out += (f"\nURDF joint tree, second parse (yourdfpy) vs Pinocchio: {n} movable joints, "
+                    + ("axes, origins, limits and mimic couplings agree" if not diffs else
+                       f"{len(diffs)} difference(s):\n" + "\n".join(f"  {d}" for d in diffs)))
+        return out
 
 
 def _random_configurations(mech: Mechanism, samples: int, seed: int, scale: float) -> list[np.ndarray]:
@@ -1206,12 +1208,18 @@ def _pin_mimic_columns(mech: Mechanism, data) -> list[np.ndarray]:
     return out
 
 
-def check_command(mech: Mechanism, args: Any, q: Sequence[float] | None) -> int:
-    """``pinlocal check MODEL``: print the largest deviations; exit 1 above tolerance, else 0."""
+def check_command(mech: Mechanism, args: Any, q: Sequence[float] | None, tree: tuple | None = None) -> int:
+    """``pinlocal check MODEL``: print the largest deviations; exit 1 above tolerance, else 0.
+
+    ``tree``: ``(joints, differences)`` of the second URDF parse
+    (:func:`pinlocal.io.urdf_tree.urdf_tree_differences`), reported with the rest.
+    """
     samples = int(getattr(args, "samples", 20) or 0)
     if samples < 0:
         raise ModelError(f"{mech.source or mech.name}: --samples {samples}: must be >= 0")
     res = check(mech, samples=samples, seed=int(getattr(args, "seed", 0) or 0), q=q, tol=getattr(args, "tol", None))
+    if tree is not None:
+        res.tree = tree
     if getattr(args, "json", False):
         json.dump(res.to_json(), sys.stdout, separators=(",", ":"))
         sys.stdout.write("\n")

@@ -22,8 +22,10 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import ModelError
+from .pinocchio import _pin, _swap
+from .urdf import _quiet_stderr
 
-__all__ = ["TreeJoint", "yourdfpy_tree", "pinocchio_tree", "compare_trees"]
+__all__ = ["TreeJoint", "yourdfpy_tree", "pinocchio_tree", "compare_trees", "urdf_tree_differences"]
 
 
 @dataclass(frozen=True)
@@ -103,8 +105,6 @@ def pinocchio_tree(path: str, mimic: Mapping[str, tuple[str, float, float]] | No
     ``mimic`` is the coupling read by pinlocal's own reader (Pinocchio's
     parser keeps mimic joints as ordinary joints in pinlocal's use).
     """
-    from .pinocchio import _pin, _swap
-    from .urdf import _quiet_stderr
     pin = _pin()
     with _quiet_stderr():
         model = pin.buildModelFromUrdf(os.fspath(path))
@@ -165,3 +165,14 @@ def compare_trees(ref: Mapping[str, TreeJoint], other: Mapping[str, TreeJoint], 
                 r.mimic[0] != o.mimic[0] or abs(r.mimic[1] - o.mimic[1]) > tol or abs(r.mimic[2] - o.mimic[2]) > tol)):
             out.append(f"joint '{name}': mimic {r.mimic} ({a}) vs {o.mimic} ({b})")
     return out
+
+
+def urdf_tree_differences(mech, tol: float = 1e-9) -> tuple[int, tuple[str, ...]]:
+    """``(movable joints, differences)`` between yourdfpy's and Pinocchio's reading of ``mech.source``.
+
+    The mimic couplings on the Pinocchio side are those of the mechanism
+    (read by pinlocal's own URDF pre-parser), so yourdfpy checks them too.
+    """
+    mimic = {mi.name: (mech.joints[mi.leader].name, float(mi.multiplier), float(mi.offset)) for mi in mech.mimics}
+    ref = yourdfpy_tree(mech.source)
+    return len(ref), tuple(compare_trees(ref, pinocchio_tree(mech.source, mimic), tol))
