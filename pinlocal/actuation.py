@@ -276,7 +276,7 @@ def locked_linkage(mech: Mechanism, q: Sequence[float] | None, lock: Sequence[in
     mimics = tuple(replace(base.mimics[k], leader=new[base.mimics[k].leader]) for k in mkeep)
     locked_names = ", ".join(base.joints[j].name for j in lock)
     return replace(base, name=f"{base.name} (locked: {locked_names})", joints=tuple(base.joints[j] for j in keep),
-                   mimics=mimics, loops=tuple(loops),
+                   mimics=mimics, loops=tuple(loops), limits=tuple(base.limits[j] for j in keep) if base.limits else (),
                    actuated=tuple(a for a in base.actuated if a in {base.joints[j].name for j in keep}))
 
 

@@ -176,6 +176,8 @@ class Mechanism:
     notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if self.limits and len(self.limits) != len(self.joints):
+            raise ValueError(f"Mechanism {self.name}: {len(self.limits)} joint limits for {len(self.joints)} joints")
         for l in self.loops:
             for k, mi in enumerate(l.mimic):
                 if mi >= 0 and (mi >= len(self.mimics) or self.mimics[mi].leader != l.joints[k]):

@@ -57,11 +57,17 @@ def loop_groups(mech: Mechanism) -> tuple[list[tuple[list[int], list[int]]], lis
 def sub_mechanism(mech: Mechanism, joints: Sequence[int], loops: Sequence[int]) -> Mechanism:
     """The linkage made of ``loops`` (and their ``joints``), joints renumbered in model order."""
     index = {j: k for k, j in enumerate(joints)}
+    # mimic joints follow their leader into the piece (their loop entries are renumbered with it)
+    mkeep = [k for k, mi in enumerate(mech.mimics) if mi.leader in index]
+    mindex = {k: i for i, k in enumerate(mkeep)}
     new_loops = tuple(Loop(mech.loops[l].name, tuple(index[j] for j in mech.loops[l].joints),
-                           mech.loops[l].signs, mech.loops[l].closure) for l in loops)
+                           mech.loops[l].signs, mech.loops[l].closure,
+                           tuple(mindex[m] if m >= 0 else -1 for m in mech.loops[l].mimic)) for l in loops)
     q0 = None if mech.q0 is None else tuple(mech.q0[j] for j in joints)
     names = ", ".join(mech.loops[l].name for l in loops)
     return replace(mech, name=f"{mech.name} [loops {names}]", joints=tuple(mech.joints[j] for j in joints),
+                   mimics=tuple(replace(mech.mimics[k], leader=index[mech.mimics[k].leader]) for k in mkeep),
+                   limits=tuple(mech.limits[j] for j in joints) if mech.limits else (),
                    loops=new_loops, q0=q0, robot=None,
                    actuated=tuple(a for a in mech.actuated if a in {mech.joints[j].name for j in joints}))
 
