@@ -30,7 +30,10 @@ pytestmark = pytest.mark.skipif(not CORPUS, reason="corpus not available (../sha
 
 def _robot(name):
     pytest.importorskip("pinocchio")
-    return assemble(pinlocal.load(os.path.join(CORPUS, name, "robot.urdf")))
+    # the constructions below assume the assembly mode reached from q = 0 when the URDF's joint limits are
+    # not imposed (the delta's free2_rod1 limit +-pi/2 leads assembly to another mode of its parallelograms)
+    from dataclasses import replace
+    return assemble(replace(pinlocal.load(os.path.join(CORPUS, name, "robot.urdf")), limits=()))
 
 
 @pytest.mark.parametrize("name,idle,outputs", [("5bar_linkage", 1, ["effector"]), ("robot_delta", 3, ["effector"]),
