@@ -1206,23 +1206,3 @@ def _pin_mimic_columns(mech: Mechanism, data) -> list[np.ndarray]:
             else np.zeros_like(J)
         out.append(_swap(J[:, col] - Jp[:, col]) / float(mi.multiplier))
     return out
-
-
-def check_command(mech: Mechanism, args: Any, q: Sequence[float] | None, tree: tuple | None = None) -> int:
-    """``pinlocal check MODEL``: print the largest deviations; exit 1 above tolerance, else 0.
-
-    ``tree``: ``(joints, differences)`` of the second URDF parse
-    (:func:`pinlocal.io.urdf_tree.urdf_tree_differences`), reported with the rest.
-    """
-    samples = int(getattr(args, "samples", 20) or 0)
-    if samples < 0:
-        raise ModelError(f"{mech.source or mech.name}: --samples {samples}: must be >= 0")
-    res = check(mech, samples=samples, seed=int(getattr(args, "seed", 0) or 0), q=q, tol=getattr(args, "tol", None))
-    if tree is not None:
-        res.tree = tree
-    if getattr(args, "json", False):
-        json.dump(res.to_json(), sys.stdout, separators=(",", ":"))
-        sys.stdout.write("\n")
-    else:
-        sys.stdout.write(res.text() + "\n")
-    return 0 if res.ok else 1
