@@ -424,7 +424,7 @@ def test_robot_without_name_mot_unchanged_and_mjcf_body_outputs():
 
 # ----------------------------------------------------------------------------- property: aligned distal links
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import example, given, settings, strategies as st  # noqa: E402
 
 _pt = st.tuples(st.integers(-4, 4), st.integers(-4, 4))
 
@@ -435,6 +435,7 @@ def _cross(o, a, b):
 
 @settings(max_examples=15, deadline=None)
 @given(O1=_pt, O2=_pt, A1=_pt, A2=_pt, t=st.sampled_from([F(1, 3), F(1, 2), F(3, 4), F(2), F(-1, 2), F(5, 2)]))
+@example(O1=(0, 3), O2=(0, 0), A1=(-4, 2), A2=(-3, 2), t=F(1, 3))  # once failed: kept as a regression
 def test_aligned_distal_links_are_shaky_type_II(O1, O2, A1, A2, t):
     """P = A1 + t (A2 - A1) (t not 0, 1): the two circles about the locked elbows touch at P only
     (tangent, different curvatures), so the tip moves to first order and is blocked at second order."""

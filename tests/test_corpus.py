@@ -16,8 +16,7 @@ import pinlocal
 from pinlocal.assembly import assemble, gimbal_margins
 from pinlocal.io.pinocchio import check
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CORPUS = os.path.join(os.path.dirname(ROOT), "shared", "corpus", "example-parallel-robots")
+from conftest import ROOT, SHARED_CORPUS as CORPUS
 
 pytestmark = pytest.mark.skipif(not os.path.isdir(CORPUS), reason="corpus folder not present")
 

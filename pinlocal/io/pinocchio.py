@@ -979,7 +979,6 @@ def build_pinocchio_model(mech: Mechanism) -> ChainModel:
     """
     pin = _pin()
     m = mech.substituted() if mech.parameters else mech
-    Y = m.screw_array()
     where = mech.source or mech.name
     model = pin.Model()
     model.name = mech.name

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError, UnsupportedError
+from ..errors import ModelError
 from ..mechanism import Mechanism
 from ..validate import nonzero_axis, one_line, xml_numbers
 from .pinocchio import _pin, from_pinocchio

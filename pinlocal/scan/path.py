@@ -34,7 +34,7 @@ from ..analysis import analysis_json
 from ..budget import checkpoint
 from ..progress import progress
 from ..errors import ModelError, UnsupportedError
-from .events import Located, Monitors, frames, locate_dip, locate_fold, locate_rank_drop, numerical_rank, tau
+from .events import Located, Monitors, frames, locate_dip, locate_fold, locate_rank_drop, tau
 from ..mechanism import Mechanism
 from .tracking import Drive, PathTracker
 

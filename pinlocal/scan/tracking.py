@@ -27,11 +27,11 @@ previous sample) is given for comparison; it jumps branches on coarse samples.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from ..continuation import LoopClosure, correct
+from ..continuation import LoopClosure
 from ..errors import ModelError, UnsupportedError
 from ..local import reduce
 from ..mechanism import Mechanism
