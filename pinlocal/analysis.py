@@ -168,16 +168,16 @@ def _confirm_regular(mech: Mechanism, red: Reduction, q: np.ndarray | None, tols
     return True
 
 
-def _confirm_smooth(mech: Mechanism, red: Reduction, directions: int = 1, s: float = 1e-3) -> bool:
+def _confirm_smooth(mech: Mechanism, red: Reduction, tols: Tolerances, directions: int = 1, s: float = 1e-3) -> bool:
     """Independent check of the constant-rank answer: points ``q0 + s k`` (``k`` in ``ker J``) project onto
-    the true ``V`` with a gap ``O(s^2)`` (dimensionless units; random kernel directions)."""
+    the true ``V`` with a gap ``<= Tolerances.smooth_gap * s^2`` (dimensionless units; random kernel directions)."""
     system = LoopClosure.at(mech, red.q)
     rng = np.random.default_rng(7)
     for _ in range(min(directions, red.d)):
         k = red.kernel @ rng.normal(size=red.d)
         xp = s * k / np.linalg.norm(k)
         xc, _, ok = correct(system, xp)
-        if not ok or np.linalg.norm(xc - xp) > 100 * s * s:
+        if not ok or np.linalg.norm(xc - xp) > tols.smooth_gap * s * s:
             return False
     return True
 
@@ -320,7 +320,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     original = mechanism.substituted() if mechanism.parameters else mechanism
     tols = Tolerances.coerce(tol)
     tol = tols.rank
-    mech, units = dimensionless(original)
+    mech, units = dimensionless(original, tols.recentre)
     qd = units.to_dimensionless(q)
     first = reduce(mech, 1, q=qd, tol=tols)
     bound = screw_algebra_bound(mech, first.q, tol)
@@ -335,12 +335,12 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
     if free:
         notes.append(f"joint(s) {', '.join(one_line(f) for f in free)} lie in no loop: serial joints that move "
                      "freely, each adding one to the differential and the local DOF")
-    cond = conditioning(mech, first.q, first.rank, first.exact, tol)
+    cond = conditioning(mech, first.q, first.rank, first.exact, tol, radius=tols.nearest_radius)
     if first.rank == d_max:
         # constant-rank theorem: rank J = d_max near q0 (lower semicontinuity), so V is a smooth
         # manifold of dimension n - r there; no series needed
         red, gm = first, _regular_germ(first.d)
-        confirmed = _confirm_smooth(mech, red) if red.d > 0 else None
+        confirmed = _confirm_smooth(mech, red, tols) if red.d > 0 else None
         if confirmed is False:
             notes.append("numerical check: points of q0 + ker J do not project onto V with an O(s^2) gap")
     else:
@@ -517,7 +517,8 @@ def _conditioning_lines(a: Analysis, at: str) -> list[str]:
         out.append(f"  rank margin sigma_r / sigma_1 / tol = {c.rank_margin:.3g}"
                    + ("  (CLOSE to the tolerance)" if c.rank_margin < a.tolerances.rank_close else ""))
     if c.nearest_singular is None:
-        out.append(f"  no configuration of lower rank found within 1 (rad / unit of length) of {at}")
+        out.append(f"  no configuration of lower rank found within {a.tolerances.nearest_radius:g} "
+                   f"(rad / unit of length) of {at}")
     else:
         out.append(f"  nearest configuration of V with rank < {a.rank}: about {c.nearest_singular:.3g} away "
                    "(joint space, rad / unit of length)")

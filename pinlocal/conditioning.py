@@ -14,7 +14,8 @@ All quantities refer to the dimensionless Jacobian (:mod:`pinlocal.units`): join
   followed by a projection onto the true ``V``.  Near a crossing ``sigma_r`` behaves like
   ``|t|`` along ``V``, which is linear on each side, so Newton lands in one or two steps.
   ``None`` when the iteration does not reach a configuration of lower rank within
-  ``radius`` (1 rad by default): nothing singular nearby.
+  ``radius`` (``Tolerances.nearest_radius``, 1 rad / characteristic length by default): nothing
+  singular nearby.
 
 The derivative of ``J`` is exact: the column of joint ``j`` in loop ``l`` is the signed
 screw ``S_j = s_j Ad_{G_j} Y_j`` (seed eq. Si) and ``dS_j / dq_k = [S_k, S_j]`` for ``k`` before
@@ -30,6 +31,7 @@ import numpy as np
 from .linalg import numerical_rank, singular_values
 from .mechanism import Mechanism
 from .continuation import LoopClosure, correct
+from .tolerances import DEFAULT_TOLERANCES
 
 __all__ = ["Conditioning", "conditioning", "sigma_gradient", "nearest_lower_rank"]
 
@@ -86,7 +88,7 @@ def _svd(J: np.ndarray):
     return U, s, Vt
 
 
-def nearest_lower_rank(mech: Mechanism, q0: np.ndarray, r: int, tol: float, *, radius: float = 1.0,
+def nearest_lower_rank(mech: Mechanism, q0: np.ndarray, r: int, tol: float, *, radius: float | None = None,
                        max_iter: int = 30) -> tuple[float | None, np.ndarray | None, float | None]:
     """Newton on ``{f(q) = I, sigma_r(J(q)) = 0}`` from ``q0`` (module docstring).
 
@@ -94,6 +96,7 @@ def nearest_lower_rank(mech: Mechanism, q0: np.ndarray, r: int, tol: float, *, r
     -------
     (distance or None, point or None, first-order estimate or None)
     """
+    radius = DEFAULT_TOLERANCES.nearest_radius if radius is None else float(radius)
     if r <= 0 or mech.n == 0:
         return None, None, None
     system = LoopClosure.at(mech, q0)
@@ -126,8 +129,14 @@ def nearest_lower_rank(mech: Mechanism, q0: np.ndarray, r: int, tol: float, *, r
     return None, None, first
 
 
-def conditioning(mech: Mechanism, q: np.ndarray | None, rank: int, exact: bool, tol: float) -> Conditioning:
-    """Conditioning of the rank decision at ``q`` (dimensionless mechanism, module docstring)."""
+def conditioning(mech: Mechanism, q: np.ndarray | None, rank: int, exact: bool, tol: float, *,
+                 radius: float | None = None) -> Conditioning:
+    """Conditioning of the rank decision at ``q`` (dimensionless mechanism, module docstring).
+
+    ``radius``: the search for a configuration of lower rank stops at this distance
+    (default ``Tolerances.nearest_radius``).
+    """
+    radius = DEFAULT_TOLERANCES.nearest_radius if radius is None else float(radius)
     qv = mech.configuration(q)
     J = mech.jacobian(qv)
     s = singular_values(J)
@@ -137,5 +146,5 @@ def conditioning(mech: Mechanism, q: np.ndarray | None, rank: int, exact: bool, 
     margin = None
     if not exact and rank > 0 and s.size and s[0] > 0:
         margin = float(s[rank - 1] / s[0] / tol)
-    dist, point, first = nearest_lower_rank(mech, qv, rank, tol)
+    dist, point, first = nearest_lower_rank(mech, qv, rank, tol, radius=radius)
     return Conditioning(s, margin, dist, point, first)

@@ -68,6 +68,18 @@ class Tolerances:
     near_singular : float
         The text warns when a regular configuration is closer than this (joint space, rad /
         characteristic lengths) to a configuration of lower rank.
+    nearest_radius : float
+        The search for the nearest configuration of lower rank stops at this distance (joint
+        space, rad / characteristic lengths): ``nearest_singular`` is null beyond it.
+    recentre : float
+        Units: the origin is moved to the centroid of the joint axes when it lies farther than
+        this many characteristic lengths from it (the moments are otherwise dominated by ``c x w``).
+    smooth_gap : float
+        Constant-rank check: a point ``q0 + s k`` (``k`` a unit kernel direction, ``s = 1e-3``)
+        must project onto the true ``V`` within ``smooth_gap * s^2`` (dimensionless units).
+    same_tangent : float
+        Two smooth pieces have the same tangent space when the (Frobenius) norm of the difference
+        of their orthogonal projectors is at most this (such pieces are not decided as sheets).
     """
 
     rank: float = 1e-9
@@ -85,6 +97,10 @@ class Tolerances:
     kernel: float = 1e-8
     rank_close: float = 10.0
     near_singular: float = 1e-2
+    nearest_radius: float = 1.0
+    recentre: float = 8.0
+    smooth_gap: float = 100.0
+    same_tangent: float = 1e-6
 
     @classmethod
     def from_tol(cls, tol: float) -> "Tolerances":

@@ -11,7 +11,8 @@ linkage with
   in binary floating point);
 * prismatic joint variables measured in units of ``ell`` (``q' = q / ell``; their screws
   ``(0; e)`` are unchanged): joint space becomes (rad, ell);
-* the origin moved to the centroid when it lies far outside the linkage (``|c| > 8 ell``),
+* the origin moved to the centroid when it lies far outside the linkage (``|c| > recentre ell``,
+  ``Tolerances.recentre``, 8 by default),
   since the moment rows of ``J`` are otherwise dominated by ``c x w`` (ill-conditioned ``Ad``).
 
 Revolute joint variables (radians) are never changed, so the joint space of a revolute linkage
@@ -30,11 +31,9 @@ import sympy as sp
 
 from .expr import is_exact
 from .mechanism import Mechanism
+from .tolerances import DEFAULT_TOLERANCES
 
 __all__ = ["Units", "characteristic_length", "dimensionless"]
-
-_RECENTRE = 8.0      # move the origin when the centroid is farther than this many ell
-
 
 @dataclass(frozen=True)
 class Units:
@@ -116,13 +115,16 @@ def _exact_point(c: np.ndarray, exact: bool):
     return [sp.Float(float(v), 17) for v in c]
 
 
-def dimensionless(mechanism: Mechanism) -> tuple[Mechanism, Units]:
+def dimensionless(mechanism: Mechanism, recentre: float | None = None) -> tuple[Mechanism, Units]:
     """The linkage with lengths in units of its characteristic length (module docstring).
 
     Parameters
     ----------
     mechanism : Mechanism
         Parameters are substituted by their values first.
+    recentre : float, optional
+        Move the origin to the centroid when it is farther than this many ``ell``
+        (default ``Tolerances.recentre``).
 
     Returns
     -------
@@ -140,11 +142,12 @@ def dimensionless(mechanism: Mechanism) -> tuple[Mechanism, Units]:
     mech = mechanism.substituted() if mechanism.parameters else mechanism
     prismatic = tuple(_is_prismatic(j) for j in mech.joints)
     ell, c = characteristic_length(mech)
+    recentre = DEFAULT_TOLERANCES.recentre if recentre is None else float(recentre)
     L = _pow2(ell)
     Ls = sp.Rational(L.numerator, L.denominator)
     exact = all(is_exact(e) for j in mech.joints for e in j.screw)
     shift = None
-    if float(np.linalg.norm(c / ell)) > _RECENTRE:
+    if float(np.linalg.norm(c / ell)) > recentre:
         shift = _exact_point(c, exact)
     joints = []
     mprism = tuple(_is_prismatic(mi) for mi in mech.mimics)

@@ -218,6 +218,35 @@ def test_too_close_to_decide_is_not_certified():
     assert ok and a.certified is False and a.notes
 
 
+def test_threshold_fields_are_tolerances_and_take_effect(tmp_path):
+    """The search radius, the re-centring distance and the O(s^2) gap factor are read from Tolerances."""
+    from pinlocal.tolerances import Tolerances
+    from pinlocal.units import dimensionless
+    m = pinlocal.load(pinlocal.model_path("four_bar"))
+    a0 = analyze(m)
+    xc, _, ok = correct(LoopClosure.at(a0.mechanism), 1e-3 * a0.branches[0].tangent, sphere=1e-3)
+    assert ok
+    near = analyze(m, q=xc, tol=Tolerances(nearest_radius=1e-4))
+    assert near.conditioning.nearest_singular is None          # the bifurcation is 1e-3 away, beyond 1e-4
+    assert "within 0.0001 " in analysis_text(near)
+    assert analysis_json(near)["tolerances"]["nearest_radius"] == 1e-4
+    assert analyze(m, q=xc).conditioning.nearest_singular == pytest.approx(1e-3, rel=1e-3)
+    # the constant-rank check with a zero gap allowance cannot pass: it is reported, not hidden
+    # (the generic four-bar's V is curved in joint space: the gap is about s^2 times its curvature)
+    generic = pinlocal.load(pinlocal.model_path("generic_four_bar"))
+    strict = analyze(generic, tol=Tolerances(smooth_gap=1e-6))
+    assert strict.confirmed is False and strict.certified is False and "O(s^2)" in " ".join(strict.notes)
+    assert analyze(generic).confirmed is True
+    # re-centring: a triangle far from the origin is moved to its centroid unless recentre forbids it
+    text = open(pinlocal.model_path("flat_triangle")).read()
+    for x in (2, 1, 0):          # the same triangle 1000 units from the origin (ell = 1)
+        text = text.replace(f"point = [{x}, 0, 0]", f"point = [{1000 + x}, 0, 0]")
+    (tmp_path / "far.toml").write_text(text)
+    far = pinlocal.load(str(tmp_path / "far.toml"))
+    assert dimensionless(far)[1].origin is not None
+    assert dimensionless(far, recentre=1e300)[1].origin is None
+
+
 # ------------------------------------------------------------------ item 8: configuration
 
 def test_json_has_every_second_release_field():

@@ -454,7 +454,7 @@ def _sheets(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) 
             return None                  # a piece whose linear forms are dependent: not a smooth sheet
         P = np.linalg.svd(Lm)[2][:m]
         for Q in spaces:                 # two pieces with the same tangent space: not decided here
-            if np.linalg.norm(P.T @ P - Q.T @ Q) <= 1e-6:
+            if np.linalg.norm(P.T @ P - Q.T @ Q) <= tols.same_tangent:
                 return None
         spaces.append(P)
         lins.append(Lm)
