@@ -543,6 +543,7 @@ def analysis_text(a: Analysis) -> str:
     at = a.label
     out = [f"{one_line(m.name)}: {m.n} joints, {m.gamma} loop(s), {'exact' if a.exact else 'floating (tol %.1e)' % a.tol}",
            "variables: " + ", ".join(f"x{i + 1}={one_line(nm)}" for i, nm in enumerate(m.joint_names)),
+           *([m.mimic_text()] if m.mimics else []),
            f"configuration {at} = (" + ", ".join(f"{v:.6g}" for v in a.configuration) + ")",
            f"closure residual: {a.closure_residual:.3g}",
            f"rank J({at}) = {a.rank}, max rank d_max = {a.max_rank} (screw-algebra bound {a.screw_algebra_bound})",

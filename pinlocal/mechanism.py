@@ -269,6 +269,29 @@ class Mechanism:
                 out.append(tuple(s * a * sp.sympify(e) for e in self.mimics[mi].screw))
         return out
 
+    def loop_position_names(self, l: int, signed: bool = True) -> list[str]:
+        """Names of loop ``l``'s joints in traversal order, ``-name`` when traversed against its sense (``signed``).
+
+        A mimic position is named by the mimic joint itself (its variable is its leader's).
+        """
+        loop = self.loops[l]
+        out = []
+        for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
+            mi = loop.mimic[k] if loop.mimic else -1
+            out.append(("-" if signed and s < 0 else "") + (self.mimics[mi].name if mi >= 0 else self.joints[j].name))
+        return out
+
+    def mimic_text(self) -> str:
+        """``"mimic joints: 5 = 1/2*x2 + 0.25, ..."`` for reports, ``""`` without mimic joints."""
+        if not self.mimics:
+            return ""
+        parts = []
+        for mi in self.mimics:
+            a, x = sp.sympify(mi.multiplier), f"x{mi.leader + 1}"
+            rhs = x if a == 1 else f"-{x}" if a == -1 else f"({a})*{x}" if is_exact(a) else f"{float(a):.6g}*{x}"
+            parts.append(f"{mi.name} = {rhs}" + (f" + {mi.offset:g}" if mi.offset else ""))
+        return "mimic joints: " + ", ".join(parts)
+
     def loop_screw_array(self, l: int) -> np.ndarray:
         """:meth:`loop_reference_screws` as floats (parameters at their values); shape ``(m, 6)``."""
         cache = self.__dict__.setdefault("_loop_screw_cache", {})

@@ -73,7 +73,7 @@ def expansion_json(expansion: Expansion, tol: float = 0.0) -> dict:
             rows = [[poly_terms_json(expansion, t[a][b], loop.joints, tol) for b in range(4)] for a in range(3)]
             rows.append([[], [], [], []])
             terms.append({"degree": k, "matrix": rows})
-        loops.append({"name": loop.name, "joints": [mech.joints[j].name for j in loop.joints],
+        loops.append({"name": loop.name, "joints": mech.loop_position_names(l, signed=False),
                       "terms": terms})
     return {"model": mech.name, "joint_names": mech.joint_names, "variables": _variables(expansion),
             "parameters": _params(expansion), "exact": expansion.exact, "loops": loops}
@@ -94,8 +94,10 @@ def expansion_text(expansion: Expansion, tol: float = 0.0) -> str:
     out = [f"{one_line(mech.name)}: {mech.n} joints, {mech.gamma} loop(s), "
            f"{'exact' if expansion.exact else 'floating'} coefficients"]
     out.append("variables: " + ", ".join(f"x{i + 1}={one_line(name)}" for i, name in enumerate(mech.joint_names)))
+    if mech.mimics:
+        out.append(mech.mimic_text())
     for l, loop in enumerate(mech.loops):
-        names = " ".join(("-" if s < 0 else "") + one_line(mech.joints[j].name) for j, s in zip(loop.joints, loop.signs))
+        names = " ".join(one_line(name) for name in mech.loop_position_names(l))
         out.append(f"\nloop {one_line(loop.name)} ({names})")
         for k in range(1, expansion.order + 1):
             lhs = " + ".join(["d f"] + [f"1/{sp.factorial(i)} d^{i} f" for i in range(2, k + 1)])

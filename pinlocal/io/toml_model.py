@@ -18,12 +18,13 @@ except ModuleNotFoundError:  # pragma: no cover
 
 from ..errors import ModelError
 from ..expr import is_exact, parse_number
-from ..mechanism import JOINT_TYPES, Joint, Loop, Mechanism, fundamental_cycles
+from ..mechanism import JOINT_TYPES, Joint, Loop, Mechanism, Mimic, fundamental_cycles
 from ..screws import helical_screw, prismatic_screw, revolute_screw
 
 __all__ = ["load_toml", "mechanism_from_dict"]
 
-_JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies", "actuated"}
+_JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies", "actuated", "mimic"}
+_MIMIC_KEYS = {"joint", "multiplier", "offset"}
 _LOOP_KEYS = {"name", "joints"}
 _TOP_KEYS = {"name", "description", "parameters", "joint", "loop"}
 
@@ -146,6 +147,107 @@ def _actuated(jr: dict, where: str) -> bool:
     return act
 
 
+def _mimic_spec(jr: dict, jname: str, symbols: dict, where: str) -> tuple[str, sp.Expr, sp.Expr] | None:
+    """``(leader name, multiplier, offset)`` of a joint table's ``mimic = {joint, multiplier, offset}``, or None.
+
+    The joint's value is ``multiplier * x_leader + offset`` (URDF ``<mimic>``); the multiplier stays
+    exact when written as an integer or a rational string.  The screw of the table is the mimic
+    joint's at the reference configuration, where its value is the offset.
+    """
+    raw = jr.get("mimic")
+    if raw is None:
+        return None
+    if not isinstance(raw, dict):
+        raise ModelError(f'{where}.mimic: expected a table {{ joint = "...", multiplier = ..., offset = ... }}')
+    extra = set(raw) - _MIMIC_KEYS
+    if extra:
+        raise ModelError(f"{where}.mimic: unknown field '{sorted(extra)[0]}' (expected {', '.join(sorted(_MIMIC_KEYS))})")
+    leader = raw.get("joint")
+    if not isinstance(leader, (str, int)) or isinstance(leader, bool):
+        raise ModelError(f"{where}.mimic.joint: expected the name of the joint it follows")
+    if str(leader) == jname:
+        raise ModelError(f"{where}.mimic.joint: a joint cannot mimic itself")
+    if jr.get("actuated", False) is True:
+        raise ModelError(f"{where}.actuated: a mimic joint is driven by its leader '{leader}' (mark that one actuated)")
+    a, b = (parse_number(raw.get(k, d), symbols, f"{where}.mimic.{k}") for k, d in (("multiplier", 1), ("offset", 0)))
+    for k, v in (("multiplier", a), ("offset", b)):
+        if v.free_symbols:
+            raise ModelError(f"{where}.mimic.{k}: must be a number (parameters are allowed in points and screws only)")
+    if a.is_zero:
+        raise ModelError(f"{where}.mimic.multiplier: 0 makes the joint fixed (leave the joint out instead)")
+    return str(leader), a, b
+
+
+def _split_mimics(parsed: list, source: str) -> tuple[list[Joint], list[Mimic], list[tuple[int, int]]]:
+    """Variables, mimic joints, and per ``[[joint]]`` table its loop entry ``(variable, mimic index or -1)``.
+
+    ``parsed`` holds ``(Joint, mimic spec or None)`` in file order.  A mimic must follow a joint of
+    the file that is not itself a mimic (which also excludes cycles of mimics).
+    """
+    names = [j.name for j, _ in parsed]
+    mimicking = {j.name for j, spec in parsed if spec is not None}
+    joints = [j for j, spec in parsed if spec is None]
+    var = {j.name: i for i, j in enumerate(joints)}
+    mimics: list[Mimic] = []
+    refs: list[tuple[int, int]] = []
+    for j, spec in parsed:
+        if spec is None:
+            refs.append((var[j.name], -1))
+            continue
+        leader, a, b = spec
+        where = f"{source}: joint '{j.name}'.mimic.joint"
+        if leader not in names:
+            raise ModelError(f"{where}: unknown joint '{leader}'")
+        if leader in mimicking:
+            raise ModelError(f"{where}: '{leader}' is itself a mimic joint (a mimic follows an independent joint)")
+        refs.append((var[leader], len(mimics)))
+        mimics.append(Mimic(j.name, j.type, j.screw, var[leader], a, float(b), j.bodies))
+    return joints, mimics, refs
+
+
+def _loop(name: str, entries: list[tuple[int, int]], signs: list[int], with_mimics: bool) -> Loop:
+    """A :class:`Loop` from ``(variable, mimic index or -1)`` entries."""
+    return Loop(name, tuple(v for v, _ in entries), tuple(signs), None,
+                tuple(m for _, m in entries) if with_mimics else ())
+
+
+def _explicit_loops(loops_raw: object, names: list[str], refs: list[tuple[int, int]], source: str,
+                    with_mimics: bool) -> list[Loop]:
+    """The ``[[loop]]`` tables: joint names (``-name`` against the joint's sense) resolved to loop entries."""
+    if not isinstance(loops_raw, list) or not loops_raw:
+        raise ModelError(f"{source}: loop: expected [[loop]] tables")
+    loops = []
+    for k, lr in enumerate(loops_raw):
+        where = f"{source}: loop[{k + 1}]"
+        if not isinstance(lr, dict):
+            raise ModelError(f"{where}: expected a table")
+        lname = str(lr.get("name", f"L{k + 1}"))
+        where = f"{source}: loop '{lname}'"
+        extra = set(lr) - _LOOP_KEYS
+        if extra:
+            raise ModelError(f"{where}: unknown field '{sorted(extra)[0]}'")
+        seq = lr.get("joints")
+        if not isinstance(seq, list) or len(seq) < 2:
+            raise ModelError(f"{where}.joints: expected a list of at least two joint names")
+        idx, signs = [], []
+        for entry in seq:
+            token = str(entry).strip()
+            sgn = 1
+            if token.startswith("-"):
+                sgn, token = -1, token[1:].strip()
+            elif token.startswith("+"):
+                token = token[1:].strip()
+            if token not in names:
+                raise ModelError(f"{where}.joints: unknown joint '{token}'")
+            j = names.index(token)
+            if j in idx:
+                raise ModelError(f"{where}.joints: joint '{token}' occurs twice")
+            idx.append(j)
+            signs.append(sgn)
+        loops.append(_loop(lname, [refs[j] for j in idx], signs, with_mimics))
+    return loops
+
+
 def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     """Build a :class:`Mechanism` from the parsed TOML document (see SPEC 4.1)."""
     if not isinstance(data, dict):
@@ -176,7 +278,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     joints_raw = data.get("joint")
     if not isinstance(joints_raw, list) or not joints_raw:
         raise ModelError(f"{source}: joint: at least one [[joint]] table is required")
-    joints: list[Joint] = []
+    parsed: list[tuple[Joint, tuple | None]] = []
     notes: list[str] = []
     names: list[str] = []
     actuated: list[str] = []
@@ -200,6 +302,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         if jtype not in JOINT_TYPES:
             raise ModelError(f"{where}.type: '{jtype}' is not one of {', '.join(JOINT_TYPES)}")
         screw = _joint_screw(jr, jtype, symbols, where, notes)
+        mimic = _mimic_spec(jr, jname, symbols, where)
         bodies = jr.get("bodies")
         if bodies is not None:
             if (not isinstance(bodies, list) or len(bodies) != 2
@@ -210,51 +313,22 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
             bodies = (bodies[0], bodies[1])
         if _actuated(jr, where):
             actuated.append(jname)
-        joints.append(Joint(jname, jtype, tuple(sp.expand(e) for e in screw), bodies))
+        parsed.append((Joint(jname, jtype, tuple(sp.expand(e) for e in screw), bodies), mimic))
         names.append(jname)
+    joints, mimics, refs = _split_mimics(parsed, source)
 
     loops_raw = data.get("loop")
-    loops: list[Loop] = []
     if loops_raw is not None:
-        if not isinstance(loops_raw, list) or not loops_raw:
-            raise ModelError(f"{source}: loop: expected [[loop]] tables")
-        for k, lr in enumerate(loops_raw):
-            where = f"{source}: loop[{k + 1}]"
-            if not isinstance(lr, dict):
-                raise ModelError(f"{where}: expected a table")
-            lname = str(lr.get("name", f"L{k + 1}"))
-            where = f"{source}: loop '{lname}'"
-            extra = set(lr) - _LOOP_KEYS
-            if extra:
-                raise ModelError(f"{where}: unknown field '{sorted(extra)[0]}'")
-            seq = lr.get("joints")
-            if not isinstance(seq, list) or len(seq) < 2:
-                raise ModelError(f"{where}.joints: expected a list of at least two joint names")
-            idx, signs = [], []
-            for entry in seq:
-                token = str(entry).strip()
-                sgn = 1
-                if token.startswith("-"):
-                    sgn, token = -1, token[1:].strip()
-                elif token.startswith("+"):
-                    token = token[1:].strip()
-                if token not in names:
-                    raise ModelError(f"{where}.joints: unknown joint '{token}'")
-                j = names.index(token)
-                if j in idx:
-                    raise ModelError(f"{where}.joints: joint '{token}' occurs twice")
-                idx.append(j)
-                signs.append(sgn)
-            loops.append(Loop(lname, tuple(idx), tuple(signs)))
+        loops = _explicit_loops(loops_raw, names, refs, source, bool(mimics))
     else:
-        if any(j.bodies is None for j in joints):
-            missing = next(j.name for j in joints if j.bodies is None)
+        if any(j.bodies is None for j, _ in parsed):
+            missing = next(j.name for j, _ in parsed if j.bodies is None)
             raise ModelError(f"{source}: joint '{missing}'.bodies: needed when no [[loop]] is given")
-        cycles = fundamental_cycles([j.bodies for j in joints], where=source)
+        cycles = fundamental_cycles([j.bodies for j, _ in parsed], where=source)     # mimic joints are edges too
         if not cycles:
             raise ModelError(f"{source}: the joints form no closed loop")
-        for k, (idx, signs) in enumerate(cycles):
-            loops.append(Loop(f"L{k + 1}", idx, signs))
+        loops = [_loop(f"L{k + 1}", [refs[j] for j in idx], list(signs), bool(mimics))
+                 for k, (idx, signs) in enumerate(cycles)]
 
     # joints in no loop are serial joints, kept as free variables in every format (robots have them:
     # hip joints above a knee four-bar); analyze names them in a note (pinlocal.validate.free_joints)
@@ -262,4 +336,4 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     return Mechanism(name=name, joints=tuple(joints), loops=tuple(loops),
                      parameters=tuple(symbols), parameter_values=values,
                      description=str(description), source=source, actuated=tuple(actuated),
-                     notes=tuple(notes))
+                     notes=tuple(notes), mimics=tuple(mimics))

@@ -265,6 +265,8 @@ class FloatPolyRing:
     def terms(self, c: Any, joints: Sequence[int], tol: float = 0.0) -> list[tuple[tuple[int, ...], float]]:
         if not isinstance(c, FPoly):
             return [] if float(c) == 0 else [((0,) * self.n, float(c))]
+        if len(set(joints)) < len(joints):      # a variable at several loop positions (mimic): merge its monomials
+            return c.embed(joints, self.n).terms(tol)
         out = []
         for e, v in c.terms(tol):
             full = [0] * self.n
