@@ -207,7 +207,7 @@ def _confirm_pieces(mech: Mechanism, red: Reduction, gm: SplitGerm, tols: Tolera
 
 def _confirm(mech: Mechanism, red: Reduction, gm: Germ, tols: Tolerances) -> bool | None:
     """The check on the true ``V`` an answer resting on the truncation needs (``None``: none needed)."""
-    if isinstance(gm, SplitGerm) and gm.method in ("sheets", "product") and gm.sampler is not None:
+    if isinstance(gm, SplitGerm) and gm.method in ("sheets", "product", "union") and gm.sampler is not None:
         return _confirm_pieces(mech, red, gm, tols)
     if gm.type == "regular" and gm.min_order is None and red.d > 0:
         return _confirm_regular(mech, red, red.q, tols)
@@ -349,6 +349,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
             return _product_analysis(original, q, order, tols, with_strata, groups, free, first, units,
                                      bound, cond)
         red, gm, confirmed = _series_germ(mech, first.q, order, tols, first, notes)
+        notes.extend(getattr(gm, "notes", ()))      # what a split germ rests on (numerical factoring, ...)
     cone = tangent_cone(red, gm)
     scale = units.scale()
     branches = []

@@ -172,9 +172,12 @@ def test_hensel_lifting_recovers_the_factors():
         assert rest.is_zero or min(sum(m) for m in rest.monoms()) >= 6
 
 
-def test_obstructed_splitting_is_refused():
-    with pytest.raises(UnsupportedError):
-        germ(_e([{(1, 1, 0): 1, (0, 0, 3): 1}]), 3, 5, True)       # xy + z^3: one surface, not two sheets
+def test_obstructed_splitting_is_not_two_sheets():
+    g = germ(_e([{(1, 1, 0): 1, (0, 0, 3): 1}]), 3, 5, True)       # xy + z^3: one surface, not two sheets
+    assert germ_components(g) == [{"dimension": 2, "smooth": False}]
+    # the same obstruction with an undecidable h: refused with the degree of the obstruction
+    with pytest.raises(UnsupportedError, match="obstructed at degree 4"):
+        germ(_e([{(1, 1, 0): 1, (0, 0, 4): 1}]), 3, 5, True)       # xy + z^4
 
 
 # ------------------------------------------------------------------ the delta robot (item 1)
@@ -327,6 +330,9 @@ def test_splitting_lemma_for_a_degenerate_quadratic_part(exact):
     for h in g.half_branches:
         u = h.point(0.1)
         assert abs(u[0] - u[2] ** 2) < 1e-12 and abs(u[1]) < 1e-12 and abs(abs(u[2]) - 0.1) < 1e-12
-    # y1^2 + y2^2 = z^4: a surface (two nappes), not decided by these rules: refused
+    # y1^2 + y2^2 = z^4: a surface (two nappes meeting at 0, irreducible like the quadric cone): one piece
+    g = germ(_e([{(2, 0, 0): 1, (0, 2, 0): 1, (0, 0, 4): -1}], exact), 3, 6, exact)
+    assert germ_components(g) == [{"dimension": 2, "smooth": False}]
+    # y1^2 + z1^2 z2^2: h semidefinite with real zeros: refused
     with pytest.raises(UnsupportedError):
-        germ(_e([{(2, 0, 0): 1, (0, 2, 0): 1, (0, 0, 4): -1}], exact), 3, 6, exact)
+        germ(_e([{(2, 0, 0): 1, (0, 2, 2): 1}], exact), 3, 6, exact)

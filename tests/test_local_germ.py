@@ -165,10 +165,13 @@ def test_three_unknowns_isolated_certificate():
 
 
 def test_three_unknowns_undecided_raises():
-    # xy + z^3 = 0: the quadratic part splits into two planes but the cubic obstructs the splitting
-    # (xy = -z^3 is one singular surface, not two sheets): refused, not guessed
+    # y^2 + x^2 z^2 = 0: the splitting lemma leaves h = x^2 z^2, semidefinite with real zeros (the set is
+    # two lines here, but higher terms of h could change that): refused, not guessed
     with pytest.raises(UnsupportedError):
-        germ([{(1, 1, 0): 1, (0, 0, 3): 1}], 3, 5, exact=True)
+        germ([{(0, 2, 0): 1, (2, 0, 2): 1}], 3, 5, exact=True)
+    # xy + z^3 = 0: the cubic obstructs the splitting into two planes; xy = -z^3 is one singular surface
+    g = germ([{(1, 1, 0): 1, (0, 0, 3): 1}], 3, 5, exact=True)
+    assert (g.local_dimension, g.type) == (2, "singular")
 
 
 def test_three_unknowns_two_planes():

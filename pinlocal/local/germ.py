@@ -119,7 +119,7 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) ->
                              cone_order=m_min)
     if d == 2:
         return _germ2(eqs, order, exact, tols, m_min)
-    split = split_germ(eqs, d, order, exact, tols, lambda sub, k: _germ(sub, k, order, exact, tols))
+    split = split_germ(eqs, d, order, exact, tols, lambda sub, k, o, ex: _germ(sub, k, o, ex, tols))
     if split is not None:
         return split
     if exact:       # exact models decide exactly (Groebner bases over Q) before any numerical search
@@ -209,7 +209,7 @@ def _split_through(inner: SplitGerm, C: np.ndarray, E: np.ndarray, hbs: list, li
         return out
     return SplitGerm(inner.local_dimension, hbs, inner.type, order, inner.min_order, lines,
                      inner.cone_order, inner.cone_dimension, d, sequence=inner.sequence,
-                     components=inner.components, method=inner.method, sampler=sampler)
+                     components=inner.components, method=inner.method, sampler=sampler, notes=inner.notes)
 
 
 def _compose_float_series(C: np.ndarray, E: np.ndarray, v: np.ndarray) -> np.ndarray:

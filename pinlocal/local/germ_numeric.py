@@ -34,37 +34,45 @@ def _germ_high(eqs: list[dict], d: int, order: int, m_min: int, tols: Tolerances
     ``tols.isolated``.
     Otherwise the germ is not decided here (UnsupportedError).
     """
-    from scipy.optimize import least_squares
     forms = []
     for e in eqs:
         mj = min(sum(mm) for mm in e)
         f = {mm: c for mm, c in e.items() if sum(mm) == mj}
         forms.append((mj, _form_evaluator(f, d), _form_gradient(f, d)))
-    rng = np.random.default_rng(12345)
-    X0 = rng.normal(size=(starts, d))
     for i in sorted({mj for mj, _, _ in forms}):
         active = [(f, g) for mj, f, g in forms if mj <= i]
-
-        def res(x, active=active):
-            return np.concatenate([[f(x) for f, _ in active], [(x @ x - 1) / 2]])
-
-        def jac(x, active=active):
-            return np.vstack([np.array([g(x) for _, g in active]), x[None, :]])
-
-        best = np.inf
-        for x0 in X0:
-            sol = least_squares(res, x0 / np.linalg.norm(x0), jac=jac, xtol=1e-14, ftol=1e-14, gtol=1e-14)
-            nrm = np.linalg.norm(sol.x)
-            if not nrm > 1e-12:
-                continue
-            a = sol.x / nrm
-            best = min(best, float(np.sum([f(a) ** 2 for f, _ in active])))
-            if best < 1e-10:
-                break
-        if best > tols.isolated:
+        if sphere_minimum(active, d, starts) > tols.isolated:
             seq = [(k, d) for k in range(1, m_min)] + [(k, None) for k in range(m_min, i)] + [(i, 0)]
             return Germ(0, [], "isolated", order, m_min, [], i, 0, d, sequence=seq)
     return _germ_high_curves(eqs, forms, d, order, m_min, tols)
+
+
+def sphere_minimum(forms: list, d: int, starts: int = 60, seed: int = 12345) -> float:
+    """Smallest ``sum_j G_j(a)^2`` found on the unit sphere (seeded multi-start least squares).
+
+    ``forms``: ``(evaluator, gradient)`` pairs of homogeneous forms scaled to unit largest
+    coefficient (:func:`_form_evaluator`, :func:`_form_gradient`).  A numerical search: the caller
+    compares the result with ``Tolerances.isolated``.
+    """
+    from scipy.optimize import least_squares
+
+    def res(x):
+        return np.concatenate([[f(x) for f, _ in forms], [(x @ x - 1) / 2]])
+
+    def jac(x):
+        return np.vstack([np.array([g(x) for _, g in forms]), x[None, :]])
+
+    best = np.inf
+    for x0 in np.random.default_rng(seed).normal(size=(starts, d)):
+        sol = least_squares(res, x0 / np.linalg.norm(x0), jac=jac, xtol=1e-14, ftol=1e-14, gtol=1e-14)
+        nrm = np.linalg.norm(sol.x)
+        if not nrm > 1e-12:
+            continue
+        a = sol.x / nrm
+        best = min(best, float(np.sum([f(a) ** 2 for f, _ in forms])))
+        if best < 1e-10:
+            break
+    return best
 
 
 def _form_gradient(form: dict, d: int) -> Callable[[np.ndarray], np.ndarray]:

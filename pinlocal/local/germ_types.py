@@ -7,14 +7,14 @@ with a set of equations, ``Tolerances.membership``).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, field
+from typing import Callable, Literal, Sequence
 
 import numpy as np
 
 from ..tolerances import Tolerances
 
-__all__ = ["HalfBranch", "ConeLine", "Germ", "GermType"]
+__all__ = ["HalfBranch", "ConeLine", "Germ", "GermType", "SplitGerm", "germ_components"]
 
 GermType = Literal["isolated", "regular", "bifurcation", "cusp", "singular"]
 
@@ -107,6 +107,62 @@ class Germ:
     def regular(cls, d: int, order: int, *, half_branches: list | None = None) -> "Germ":
         """The equations vanish to ``order``: ``R^d`` itself (a smooth germ of dimension ``d``)."""
         return cls(d, list(half_branches or []), "regular", order, None, [], 1, d, d)
+
+
+@dataclass(frozen=True)
+class SplitGerm(Germ):
+    """A :class:`Germ` decided by :func:`split_germ`, with its pieces.
+
+    Attributes
+    ----------
+    components : tuple of dict
+        ``{"dimension": int, "smooth": bool}`` per local irreducible piece (SPEC 5.2).
+    method : str
+        ``"morse"`` (finitely determined: certified by the lowest forms), ``"sheets"``, ``"union"``
+        or ``"product"`` (through the truncation order: to be confirmed on the true ``V``).
+    sampler : callable or None
+        ``sampler(s, rng)`` -> list of points ``u`` (shape ``(d,)``), at least one on every piece,
+        at distance about ``s`` from 0, solving the truncated equations of that piece.
+    notes : tuple of str
+        What the decision rests on that the analysis reports (numerical factoring and its residual,
+        parts of the cone sequence not decided).
+    """
+
+    components: tuple = ()
+    method: str = ""
+    sampler: Callable | None = field(default=None, repr=False, compare=False)
+    notes: tuple = ()
+
+    def samples(self, s: float, seed: int = 0) -> list:
+        return [] if self.sampler is None else self.sampler(float(s), np.random.default_rng(seed))
+
+
+def germ_components(g: Germ) -> list[dict]:
+    """Local irreducible pieces ``(dimension, smooth)`` of a germ (SPEC 5.2 ``components``).
+
+    A real analytic curve germ is a union of irreducible branches, each made of two real
+    half-branches (it is homeomorphic to a line through 0), smooth or not.
+    """
+    if isinstance(g, SplitGerm) and g.components:
+        return [dict(c) for c in g.components]
+    if g.type == "isolated" or g.local_dimension == 0:
+        return [{"dimension": 0, "smooth": True}]
+    if g.local_dimension == 1 and g.half_branches:
+        smooth = sum(1 for h in g.half_branches if h.smooth)
+        rough = len(g.half_branches) - smooth
+        return ([{"dimension": 1, "smooth": True}] * (smooth // 2)
+                + [{"dimension": 1, "smooth": False}] * max(rough // 2, 1 if rough else 0))
+    return [{"dimension": g.local_dimension, "smooth": g.type == "regular"}]
+
+
+def _type_of(components: Sequence[dict]) -> str:
+    if all(c["dimension"] == 0 for c in components):
+        return "isolated"
+    if all(c["smooth"] for c in components):
+        return "regular" if len(components) == 1 else "bifurcation"
+    if max(c["dimension"] for c in components) == 1:
+        return "cusp"
+    return "singular"
 
 
 def _series_mul(a: np.ndarray, b: np.ndarray, L: int) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Real germs of any dimension in the common cases: products, smooth sheets, Morse (:mod:`pinlocal.local` step 3).
+"""Real germs of any dimension in the common cases: products, smooth sheets, unions (:mod:`pinlocal.local` step 3).
 
 For ``d >= 3`` kernel coordinates with no linear terms left, :func:`split_germ` decides the germ of
 ``V = {g = 0}`` when it is one of
@@ -7,96 +7,48 @@ For ``d >= 3`` kernel coordinates with no linear terms left, :func:`split_germ` 
    no joints decouple exactly; unused variables are free ``R`` factors).  Each block is a germ of
    lower dimension (:func:`pinlocal.local.germ._germ`), ``V`` is their product: dimensions add,
    a product piece is smooth iff its factors are;
-2. **smooth sheets**: every equation ``g_j`` of a block has a lowest-order form that is a product
+2. **a quadratic lowest form** (one equation, :mod:`.germ_quadratic`): Morse lemma (non-degenerate)
+   and splitting lemma ``g ~ Q(y) + h(z)`` (degenerate, any signature);
+3. **smooth sheets**: every equation ``g_j`` of a block has a lowest-order form that is a product
    of pairwise independent real linear forms, ``G_j = c prod_i L_ji``, and the graded Hensel
    lifting ``g_j = U_j prod_i F_ji`` (``U_j`` a unit, ``F_ji = L_ji + O(|u|^2)``) has no obstruction
    through the available order; then ``V`` is the union over one factor per equation of
    ``{F_1i1 = ... = F_mim = 0}``, each a smooth germ of dimension ``d - m`` when the chosen linear
    forms are independent (required; pieces with equal tangent spaces are refused).  Two sheets of
    a flat parallelogram cross like this (``L_1 L_2 = ``the quadratic part);
-3. **Morse with parameters**: one equation whose quadratic part is non-degenerate: definite ->
-   ``{0}`` (2-determined, certified), indefinite with ``d >= 3`` -> a quadric cone (dimension
-   ``d - 1``, one non-smooth piece); a quadratic part definite on its range of rank ``k < d``: the
-   splitting lemma ``g ~ Q(y) + h(z)`` (:func:`_splitting_lemma`) -> smooth of dimension ``d - k`` when
-   ``h`` vanishes through the order, isolated when the lowest form of ``h`` is definite of the sign of ``Q``.
+4. **a union of hypersurface pieces** (one equation): the lowest form splits into pairwise coprime
+   factors ``G = prod G_i`` (linear, quadratic, powers; :func:`.polyforms.factor_form`, exactly over
+   ``Q`` or numerically with a reported residual), the lifting ``g = U prod F_i`` has no obstruction,
+   and every ``{F_i = 0}`` is decided on its own: e.g. a plane meeting a cusp times a line
+   (``z (y^2 - x^3)``: a smooth sheet and a non-smooth piece).
 
 Everything else returns ``None`` (the caller tries the numerical lowest-form analysis or refuses).
-Sheets rest on the truncation (the Hensel obstructions vanish only through ``order``): the germ
-carries sample points of every piece (:meth:`SplitGerm.samples`) so that the analysis can
-Newton-project them onto the true ``V`` and report ``certified`` accordingly.
+Sheets and unions rest on the truncation (the Hensel obstructions vanish only through ``order``): the
+germ carries sample points of every piece (:meth:`SplitGerm.samples`) so that the analysis can
+Newton-project them onto the true ``V`` and report ``certified`` accordingly; a numerical factoring
+is named in :attr:`SplitGerm.notes` with its residual.
 
-Graded Hensel lifting: at total degree ``p + j`` the unknown homogeneous parts ``F_ji^(j+1)`` and
-``U_j^(j)`` enter linearly, ``sum_i F^(j+1)_i prod_{l != i} L_l + U^(j) G = g_(p+j) - known``; the
+Graded Hensel lifting: at total degree ``p + j`` the unknown homogeneous parts ``F_i^(p_i+j)`` and
+``U^(j)`` enter linearly, ``sum_i F_i^(p_i+j) prod_{l != i} G_l + U^(j) G = g_(p+j) - known``; the
 system is solved exactly (rationals) or by least squares with the relative consistency threshold
 ``Tolerances.membership``.  An inconsistent system is an obstruction (e.g. ``u1 u2 + u3^3``): no splitting.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from itertools import combinations_with_replacement, product
+from itertools import product
 from typing import Any, Callable, Sequence
 
 import flint
 import numpy as np
 
-from ..linalg import exact_rank, numerical_rank
-from ..rings import compose_terms, export, poly_dict, series_ring, to_fmpq
+from ..linalg import numerical_rank
+from ..rings import compose_terms, export, poly_dict, series_ring
 from ..tolerances import Tolerances
-from .germ_types import Germ
+from .germ_quadratic import morse, splitting_lemma
+from .germ_types import Germ, HalfBranch, SplitGerm, _type_of, germ_components
+from .polyforms import evaluator, factor_form, homogeneous, lowest, monomials, mul, zero_of
 
 __all__ = ["SplitGerm", "split_germ", "germ_components", "hensel_factors", "product_germ", "obstruction_note"]
-
-
-@dataclass(frozen=True)
-class SplitGerm(Germ):
-    """A :class:`Germ` decided by :func:`split_germ`, with its pieces.
-
-    Attributes
-    ----------
-    components : tuple of dict
-        ``{"dimension": int, "smooth": bool}`` per local irreducible piece (SPEC 5.2).
-    method : str
-        ``"morse"`` (finitely determined: certified by the quadratic part), ``"sheets"`` or
-        ``"product"`` (through the truncation order: to be confirmed on the true ``V``).
-    sampler : callable or None
-        ``sampler(s, rng)`` -> list of points ``u`` (shape ``(d,)``), at least one on every piece,
-        at distance about ``s`` from 0, solving the truncated equations of that piece.
-    """
-
-    components: tuple = ()
-    method: str = ""
-    sampler: Callable | None = field(default=None, repr=False, compare=False)
-
-    def samples(self, s: float, seed: int = 0) -> list:
-        return [] if self.sampler is None else self.sampler(float(s), np.random.default_rng(seed))
-
-
-def germ_components(g: Germ) -> list[dict]:
-    """Local irreducible pieces ``(dimension, smooth)`` of a germ (SPEC 5.2 ``components``).
-
-    A real analytic curve germ is a union of irreducible branches, each made of two real
-    half-branches (it is homeomorphic to a line through 0), smooth or not.
-    """
-    if isinstance(g, SplitGerm) and g.components:
-        return [dict(c) for c in g.components]
-    if g.type == "isolated" or g.local_dimension == 0:
-        return [{"dimension": 0, "smooth": True}]
-    if g.local_dimension == 1 and g.half_branches:
-        smooth = sum(1 for h in g.half_branches if h.smooth)
-        rough = len(g.half_branches) - smooth
-        return ([{"dimension": 1, "smooth": True}] * (smooth // 2)
-                + [{"dimension": 1, "smooth": False}] * max(rough // 2, 1 if rough else 0))
-    return [{"dimension": g.local_dimension, "smooth": g.type == "regular"}]
-
-
-def _type_of(components: Sequence[dict]) -> str:
-    if all(c["dimension"] == 0 for c in components):
-        return "isolated"
-    if all(c["smooth"] for c in components):
-        return "regular" if len(components) == 1 else "bifurcation"
-    if max(c["dimension"] for c in components) == 1:
-        return "cusp"
-    return "singular"
 
 
 def _sequence(d: int, degrees: Sequence[int], dim: int) -> tuple[list, int]:
@@ -106,124 +58,51 @@ def _sequence(d: int, degrees: Sequence[int], dim: int) -> tuple[list, int]:
     return seq, top
 
 
-# ------------------------------------------------------------------ polynomials as dicts
-
-def _homogeneous(e: dict, k: int) -> dict:
-    return {m: c for m, c in e.items() if sum(m) == k}
-
-
-def _lowest(e: dict) -> int:
-    return min(sum(m) for m in e)
-
-
-def _mul(a: dict, b: dict) -> dict:
-    out: dict = {}
-    for ma, ca in a.items():
-        for mb, cb in b.items():
-            m = tuple(x + y for x, y in zip(ma, mb))
-            out[m] = out.get(m, 0) + ca * cb
-    return {m: c for m, c in out.items() if c != 0}
-
-
-def _monomials(d: int, k: int) -> list[tuple]:
-    out = []
-    for idx in combinations_with_replacement(range(d), k):
-        e = [0] * d
-        for i in idx:
-            e[i] += 1
-        out.append(tuple(e))
-    return out
-
-
-# ------------------------------------------------------------------ factoring the lowest form
-
-def _linear_factors(G: dict, d: int, tols: Tolerances) -> list[list] | None:
-    """Floating quadratic ``G = L_1 L_2`` (rank 2, signature (1, 1)) as two coefficient lists, or ``None``."""
-    if sum(next(iter(G))) != 2:
-        return None
-    S = _symmetric(G, d)
-    w, V = np.linalg.eigh(S)
-    big = max(float(np.max(np.abs(w))), 1e-300)
-    nz = [i for i in range(d) if abs(w[i]) > tols.rank * big]
-    if len(nz) != 2 or w[nz[0]] * w[nz[1]] >= 0:
-        return None
-    a, b = (nz[0], nz[1]) if w[nz[0]] > 0 else (nz[1], nz[0])
-    ya, yb = V[:, a] * np.sqrt(w[a]), V[:, b] * np.sqrt(-w[b])
-    return [list(ya - yb), list(ya + yb)]
-
-
-def _symmetric(G: dict, d: int) -> np.ndarray:
-    """The symmetric matrix ``S`` of a quadratic form, ``G(u) = u^T S u`` (floats)."""
-    S = np.zeros((d, d))
-    for m, c in G.items():
-        idx = [i for i in range(d) for _ in range(m[i])]
-        if idx[0] == idx[1]:
-            S[idx[0], idx[0]] += float(c)
-        else:
-            S[idx[0], idx[1]] += float(c) / 2
-            S[idx[1], idx[0]] += float(c) / 2
-    return S
-
-
-def _rational_factors(G: dict, d: int) -> list[list] | None:
-    """Factor an exact form over Q into linear forms (sympy), pairwise independent, else ``None``."""
-    import sympy as sp
-    xs = sp.symbols(f"u1:{d + 1}")
-    expr = sum(sp.Rational(int(c.p), int(c.q)) * sp.Mul(*[x ** k for x, k in zip(xs, m)]) for m, c in G.items())
-    const, facs = sp.factor_list(sp.expand(expr), *xs)
-    out = []
-    for f, mult in facs:
-        P = sp.Poly(f, *xs)
-        if P.total_degree() != 1 or mult != 1:
-            return None
-        out.append([to_fmpq(P.coeff_monomial(x)) for x in xs])
-    out[0] = [to_fmpq(const) * v for v in out[0]]
-    for i in range(len(out)):
-        for j in range(i):
-            if exact_rank([out[i], out[j]]) < 2:
-                return None
-    return out
-
-
 # ------------------------------------------------------------------ graded Hensel lifting
 
 def hensel_factors(e: dict, d: int, order: int, exact: bool, tols: Tolerances,
-                   obstruction: list | None = None) -> list[dict] | None:
-    """``e = U prod_i F_i`` through degree ``order`` with ``F_i = L_i + ...`` (module docstring), or ``None``.
+                   obstruction: list | None = None, *, linear: bool = True,
+                   report: list | None = None) -> list[dict] | None:
+    """``e = U prod_i F_i`` through degree ``order`` with ``F_i = G_i + ...`` (module docstring), or ``None``.
 
-    Returns the factors ``F_i`` as dicts (known through degree ``order - p + 1``).  When the lowest
-    form factors but the lifting is obstructed, the degree of the obstruction is appended to
-    ``obstruction`` (if given).
+    ``G = prod_i G_i`` is the factoring of the lowest form (:func:`.polyforms.factor_form`: over ``Q``,
+    else numerically); ``linear``: every ``G_i`` must be a simple linear form (smooth sheets), else
+    any pairwise coprime factors are lifted.  Returns the factors ``F_i`` as dicts (``F_i`` known
+    through degree ``order - p + deg G_i``).  When the lowest form factors but the lifting is
+    obstructed, the degree of the obstruction is appended to ``obstruction`` (if given); the
+    :class:`~.polyforms.FormFactors` used is appended to ``report`` (if given).
     """
-    p = _lowest(e)
-    G = _homogeneous(e, p)
-    L = _rational_factors(G, d) if exact else _linear_factors(G, d, tols)
-    if L is None and exact and p == 2:
-        # irrational tangent data (e.g. u1^2 - 2 u2^2): lift in floating point
-        return hensel_factors({m: float(c) for m, c in e.items()}, d, order, False, tols, obstruction)
-    if L is None:
+    p = lowest(e)
+    G = homogeneous(e, p)
+    ff = factor_form(G, d, exact, tols)
+    if ff is None or (linear and not all(ff.linear)):
         return None
-    unit = (lambda v: to_fmpq(v)) if exact else float
-    zero = flint.fmpq(0) if exact else 0.0
-    F = [{tuple(1 if k == i else 0 for k in range(d)): unit(c) for i, c in enumerate(row) if c != 0} for row in L]
-    U = {(0,) * d: unit(1)}
+    if exact and not ff.exact:
+        # irrational real factors (e.g. u1^2 - 2 u2^2): lift in floating point
+        return hensel_factors({m: float(c) for m, c in e.items()}, d, order, False, tols, obstruction,
+                              linear=linear, report=report)
+    if report is not None:
+        report.append(ff)
+    zero = zero_of(exact)
+    F = [dict(f) for f in ff.factors]
+    degs = [lowest(f) for f in F]
+    U = {(0,) * d: flint.fmpq(1) if exact else 1.0}
     prods_except = [_prod([F[l] for l in range(len(F)) if l != i], d, exact) for i in range(len(F))]
-    Gp = _prod(F, d, exact)
-    if not _close(Gp, G, exact, tols):
+    if not _close(_prod(F, d, exact), G, exact, tols):
         return None
     R = series_ring(d, order, exact)
     xs = [R.var(i) for i in range(d)]
     for j in range(1, order - p + 1):
         N = p + j
         cur = _prod([U] + F, d, exact, R, xs)
-        rhs = {m: e.get(m, zero) - cur.get(m, zero) for m in set(_homogeneous(e, N)) | set(_homogeneous(cur, N))}
-        rows = _monomials(d, N)
+        rhs = {m: e.get(m, zero) - cur.get(m, zero) for m in set(homogeneous(e, N)) | set(homogeneous(cur, N))}
+        rows = monomials(d, N)
         rix = {m: i for i, m in enumerate(rows)}
         cols: list[tuple[int, tuple]] = []
-        blocks = [(i, prods_except[i], j + 1) for i in range(len(F))] + [(-1, G, j)]
+        blocks = [(i, prods_except[i], degs[i] + j) for i in range(len(F))] + [(-1, G, j)]
         A = []
         for who, base, k in blocks:
-            for mu in _monomials(d, k):
+            for mu in monomials(d, k):
                 col = [zero] * len(rows)
                 for m, c in base.items():
                     col[rix[tuple(a + b for a, b in zip(m, mu))]] += c
@@ -247,7 +126,7 @@ def _prod(polys: Sequence[dict], d: int, exact: bool, R: Any = None, xs: Any = N
     if R is None:
         out = {(0,) * d: flint.fmpq(1) if exact else 1.0}
         for q in polys:
-            out = _mul(out, q)
+            out = mul(out, q)
         return out
     acc: Any = None
     for q in polys:
@@ -288,37 +167,13 @@ def _solve(A_cols: list, b: list, exact: bool, tols: Tolerances) -> list | None:
 
 # ------------------------------------------------------------------ numeric pieces
 
-def _evaluator(polys: Sequence[dict], d: int) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
-    """Values and Jacobian (shapes ``(m,)``, ``(m, d)``) of truncated polynomials at ``u``."""
-    data = []
-    for q in polys:
-        E = np.array(list(q.keys()), dtype=float).reshape(-1, d)
-        c = np.array([float(v) for v in q.values()])
-        data.append((E, c))
-
-    def ev(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        vals, jac = [], []
-        for E, c in data:
-            mon = np.prod(u[None, :] ** E, axis=1)
-            vals.append(mon @ c)
-            g = np.zeros(d)
-            for k in range(d):
-                Ek = E.copy()
-                ck = Ek[:, k].copy()
-                Ek[:, k] = np.maximum(Ek[:, k] - 1, 0)
-                g[k] = (np.prod(u[None, :] ** Ek, axis=1) * ck) @ c
-            jac.append(g)
-        return np.array(vals), np.array(jac)
-    return ev
-
-
 def _point_on(polys: Sequence[dict], lin: np.ndarray, d: int, s: float, rng) -> np.ndarray:
     """A point of ``{polys = 0}`` near ``s t`` with ``t`` a random unit tangent (``lin t = 0``); Gauss-Newton."""
     _, _, Vt = np.linalg.svd(lin)
     T = Vt[lin.shape[0]:].T
     t = T @ rng.normal(size=T.shape[1])
     u = s * t / np.linalg.norm(t)
-    ev = _evaluator(polys, d)
+    ev = evaluator(polys, d)
     for _ in range(40):
         v, Jv = ev(u)
         du = np.linalg.lstsq(Jv, -v, rcond=None)[0]
@@ -351,7 +206,6 @@ def _blocks(eqs: list[dict], d: int) -> list[list[int]]:
 
 def product_germ(factors: Sequence[tuple[list[int], Germ]], d: int, order: int, m_min: int) -> SplitGerm:
     """``V = prod_b V_b`` for blocks of variables ``b`` (module docstring, 1)."""
-    from .germ_types import HalfBranch
     comps = [germ_components(g) for _, g in factors]
     pieces = [{"dimension": sum(c["dimension"] for c in ch), "smooth": all(c["smooth"] for c in ch)}
               for ch in product(*comps)]
@@ -383,7 +237,8 @@ def product_germ(factors: Sequence[tuple[list[int], Germ]], d: int, order: int, 
 
     seq = [(i, dim if i >= m_min else d) for i in range(1, m_min + 1)]
     return SplitGerm(dim, halves, _type_of(pieces), order, m_min, [], m_min, dim, d, sequence=seq,
-                     components=tuple(pieces), method="product", sampler=sampler)
+                     components=tuple(pieces), method="product", sampler=sampler,
+                     notes=tuple(n for _, g in factors for n in getattr(g, "notes", ())))
 
 
 def _factor_samples(idx: list[int], g: Germ, s: float, rng, d: int) -> list[np.ndarray]:
@@ -404,44 +259,14 @@ def _factor_samples(idx: list[int], g: Germ, s: float, rng, d: int) -> list[np.n
     return out
 
 
-def _morse(e: dict, d: int, order: int, exact: bool, tols: Tolerances) -> SplitGerm | None:
-    """One equation with a non-degenerate quadratic part (module docstring, 3)."""
-    G = _homogeneous(e, 2)
-    S = _symmetric(G, d)
-    if exact:
-        import sympy as sp
-        M = sp.Matrix(d, d, lambda i, j: 0)
-        for m, c in G.items():
-            idx = [i for i in range(d) for _ in range(m[i])]
-            v = sp.Rational(int(c.p), int(c.q))
-            if idx[0] == idx[1]:
-                M[idx[0], idx[0]] += v
-            else:
-                M[idx[0], idx[1]] += v / 2
-                M[idx[1], idx[0]] += v / 2
-        if M.rank() < d:
-            return None
-    w = np.linalg.eigvalsh(S)
-    big = max(float(np.max(np.abs(w))), 1e-300)
-    if numerical_rank(S, tols.rank) < d or np.min(np.abs(w)) <= tols.rank * big:
-        return None
-    pos, neg = int(np.sum(w > 0)), int(np.sum(w < 0))
-    if pos == 0 or neg == 0:
-        return SplitGerm(0, [], "isolated", order, 2, [], 2, 0, d, sequence=[(1, d), (2, 0)],
-                         components=({"dimension": 0, "smooth": True},), method="morse")
-    comps = ({"dimension": d - 1, "smooth": False},)
-    return SplitGerm(d - 1, [], "singular", order, 2, [], 2, d - 1, d, sequence=[(1, d), (2, d - 1)],
-                     components=comps, method="morse")
-
-
 def _sheets(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) -> SplitGerm | None:
     """Complete intersection whose equations split into smooth sheets (module docstring, 2)."""
     m = len(eqs)
     if m >= d:
         return None
-    facs = []
+    facs, report = [], []
     for e in eqs:
-        F = hensel_factors(e, d, order, exact, tols)
+        F = hensel_factors(e, d, order, exact, tols, report=report)
         if F is None:
             return None
         facs.append(F)
@@ -465,131 +290,123 @@ def _sheets(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) 
     def sampler(s: float, rng) -> list:
         return [_point_on(polys, Lm, d, s, rng) for polys, Lm in pieces]
 
-    degrees = [_lowest(e) for e in eqs]
+    degrees = [lowest(e) for e in eqs]
     seq, top = _sequence(d, degrees, dim)
     typ = "regular" if len(choices) == 1 else "bifurcation"
     return SplitGerm(dim, [], typ, order, min(degrees), [], top, dim, d, sequence=seq,
-                     components=comps, method="sheets", sampler=sampler)
+                     components=comps, method="sheets", sampler=sampler, notes=_factoring_notes(report, tols))
+
+
+def _factoring_notes(report: list, tols: Tolerances) -> tuple:
+    """A note per lowest form factored numerically (what the pieces rest on, and its check)."""
+    out = []
+    for ff in report:
+        if ff.exact:
+            continue
+        p = sum(lowest(f) for f in ff.factors)
+        out.append(f"a lowest form of degree {p} was factored numerically into {len(ff.factors)} factors "
+                   f"({sum(ff.linear)} linear): relative residual of the product {ff.residual:.1e} "
+                   f"(tolerance {tols.membership:.0e}); the pieces are checked on the true V (Newton projection)")
+    return tuple(out)
+
+
+def _point_near(polys: Sequence[dict], d: int, s: float, rng, tries: int = 8) -> np.ndarray | None:
+    """A point of ``{polys = 0}`` at distance between ``s / 4`` and ``4 s`` from 0 (Gauss-Newton from random
+    points at distance ``s``), or ``None``."""
+    ev = evaluator(polys, d)
+    for _ in range(tries):
+        u = rng.normal(size=d)
+        u = s * u / np.linalg.norm(u)
+        for _ in range(60):
+            v, Jv = ev(u)
+            du = np.linalg.lstsq(Jv, -v, rcond=None)[0]
+            u = u + du
+            if np.linalg.norm(du) <= 1e-15 * s:
+                break
+        if s / 4 <= np.linalg.norm(u) <= 4 * s and np.all(np.abs(ev(u)[0]) <= 1e-12 * s):
+            return u
+    return None
+
+
+def _union(e: dict, d: int, order: int, exact: bool, tols: Tolerances, sub_germ: Callable) -> SplitGerm | None:
+    """One equation whose lowest form splits into coprime factors ``G = prod G_i`` (not all simple linear):
+    ``g = U prod F_i`` (graded Hensel lifting) and ``V = union of {F_i = 0}``, every piece decided on its
+    own (``sub_germ``: linear ``G_i`` -> a smooth sheet, quadratic ones by the splitting lemma, ...)."""
+    report: list = []
+    F = hensel_factors(e, d, order, exact, tols, linear=False, report=report)
+    if F is None:
+        return None
+    ff, p = report[-1], lowest(e)
+    pieces = []
+    for Fi in F:
+        oi = order - p + lowest(Fi)            # the lifted factor is known through this degree
+        Fi = {m: c for m, c in Fi.items() if sum(m) <= oi}
+        if not ff.exact:
+            top = max(abs(float(c)) for c in Fi.values())
+            Fi = {m: float(c) for m, c in Fi.items() if abs(float(c)) > tols.zero * top}
+        pieces.append((Fi, sub_germ([Fi], d, oi, ff.exact)))
+    comps = [c for _, g in pieces for c in germ_components(g)]
+    if any(c["dimension"] > 0 for c in comps):
+        comps = [c for c in comps if c["dimension"] > 0]      # 0 lies on every other piece
+    dim = max(c["dimension"] for c in comps)
+    halves = [h for _, g in pieces if g.local_dimension == 1 for h in g.half_branches] if dim == 1 else []
+    if any(c["smooth"] and c["dimension"] == d - 1 for c in comps):
+        seq, top = _sequence(d, [p], d - 1)
+        cdim, notes = d - 1, ()
+    else:
+        seq, top = [(i, d) for i in range(1, p)] + [(p, None)], p
+        cdim = max(g.cone_dimension for _, g in pieces)
+        notes = (f"the lowest form splits into {len(F)} coprime factors none of which is a smooth sheet: "
+                 f"K^{p} is not decided",)
+
+    def sampler(s: float, rng) -> list:
+        out = []
+        for Fi, g in pieces:
+            if g.local_dimension == 0:
+                continue
+            if isinstance(g, SplitGerm) and g.sampler is not None:
+                out.extend(g.samples(s, int(rng.integers(1 << 30))))
+                continue
+            u = _point_near([Fi], d, s, rng)
+            if u is not None:
+                out.append(u)
+        return out
+    notes = _factoring_notes(report, tols) + notes + tuple(n for _, g in pieces for n in getattr(g, "notes", ()))
+    return SplitGerm(dim, halves, _type_of(comps), order, p, [], top, cdim, d, sequence=seq,
+                     components=tuple(comps), method="union", sampler=sampler, notes=notes)
 
 
 def split_germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances,
-               sub_germ: Callable[[list[dict], int], Germ]) -> Germ | None:
+               sub_germ: Callable[..., Germ]) -> Germ | None:
     """Decide ``{g = 0}`` in ``d >= 3`` variables in the common cases (module docstring), else ``None``.
 
-    ``sub_germ(eqs, d)`` decides a block of lower dimension (the package's germ dispatcher).
+    ``sub_germ(eqs, d, order, exact)`` decides a block of lower dimension or a factor (the package's
+    germ dispatcher).
     """
-    m_min = min(_lowest(e) for e in eqs)
+    m_min = min(lowest(e) for e in eqs)
     blocks = _blocks(eqs, d)
     if len(blocks) > 1:
         factors = []
         for idx in blocks:
             sub = [{tuple(mm[i] for i in idx): c for mm, c in e.items()} for e in eqs
                    if any(mm[i] for mm in e for i in idx)]
-            g = sub_germ(sub, len(idx)) if sub else None
+            g = sub_germ(sub, len(idx), order, exact) if sub else None
             if g is None:       # a free block: smooth R^k factor
                 g = SplitGerm(len(idx), [], "regular", order, None, [], 1, len(idx), len(idx),
                               components=({"dimension": len(idx), "smooth": True},), method="free")
             factors.append((idx, g))
         return product_germ(factors, d, order, m_min)
-    if len(eqs) == 1 and _lowest(eqs[0]) == 2:
-        g = _morse(eqs[0], d, order, exact, tols)
+    if len(eqs) == 1 and lowest(eqs[0]) == 2:
+        g = morse(eqs[0], d, order, exact, tols)
         if g is None:
-            g = _splitting_lemma(eqs[0], d, order, tols)
+            g = splitting_lemma(eqs[0], d, order, exact, tols)
         if g is not None:
             return g
     g = _sheets(eqs, d, order, exact, tols)
     if g is not None and g.local_dimension >= 2:
         return g
-    return None
-
-
-def _derivative(e: dict, i: int) -> dict:
-    out = {}
-    for m, c in e.items():
-        if m[i]:
-            mm = list(m)
-            mm[i] -= 1
-            out[tuple(mm)] = c * m[i]
-    return out
-
-
-def _splitting_lemma(e: dict, d: int, order: int, tols: Tolerances) -> SplitGerm | None:
-    """One equation, quadratic part definite on its range of rank ``0 < k < d`` (Morse lemma with parameters).
-
-    In orthonormal eigen-coordinates ``u = V y + N z`` the critical points in ``y`` form the smooth graph
-    ``y = phi(z)`` (implicit function theorem on ``dg/dy = 0``, series in ``z``) and
-    ``g ~ Q(y) + h(z)`` with ``h(z) = g(phi(z), z)``.  ``Q`` definite, so ``V = {Q(y) = -h(z)}``:
-    ``h = 0`` through the order -> ``V = {y = phi(z)}`` smooth of dimension ``d - k`` (truncation: sampled
-    for the check on the true ``V``); a lowest form of ``h`` that is definite (``d - k = 1``: an even power;
-    a quadratic form) of the sign of ``Q`` -> isolated.  Anything else: ``None``.
-    """
-    S = _symmetric(_homogeneous(e, 2), d)
-    w, W = np.linalg.eigh(S)
-    big = max(float(np.max(np.abs(w))), 1e-300)
-    rng_ = [i for i in range(d) if abs(w[i]) > tols.rank * big]
-    ker = [i for i in range(d) if i not in rng_]
-    k = len(rng_)
-    if not 0 < k < d or (np.any(w[rng_] > 0) and np.any(w[rng_] < 0)):
-        return None
-    sign = 1.0 if w[rng_[0]] > 0 else -1.0
-    T = np.hstack([W[:, rng_], W[:, ker]])                  # u = T (y; z)
-    R = series_ring(d, order, False)
-    lin = []
-    for i in range(d):
-        acc: Any = 0
-        for j in range(d):
-            if abs(T[i, j]) > 0:
-                acc = acc + R.var(j) * float(T[i, j])
-        lin.append(acc)
-    G = poly_dict(export(compose_terms({m: float(c) for m, c in e.items()}, lin, R), R), d)
-    G = {m: c for m, c in G.items() if abs(c) > tols.zero * max(abs(v) for v in G.values())}
-    dz = d - k
-    Rz = series_ring(dz, order, False)
-    zs = [Rz.var(l) for l in range(dz)]
-    ys: list = [0] * k
-    grads = [_derivative(G, j) for j in range(k)]
-    for _ in range(order):
-        args = ys + zs
-        vals = [compose_terms(gj, args, Rz) for gj in grads]
-        ys = [ys[j] - vals[j] * (1.0 / (2 * w[rng_[j]])) if not isinstance(vals[j], (int, float)) else ys[j]
-              for j in range(k)]
-    h = poly_dict(export(compose_terms(G, ys + zs, Rz), Rz), dz)
-    scale = max(abs(float(v)) for v in e.values())
-    h = {m: c for m, c in h.items() if abs(c) > tols.zero * scale and sum(m) >= 1}
-    phi = [poly_dict(export(y, Rz), dz) if not isinstance(y, (int, float)) else {} for y in ys]
-    if not h:
-        def sampler(s: float, rng) -> list:
-            z = rng.normal(size=dz)
-            z = s * z / np.linalg.norm(z)
-            y = np.array([sum(c * np.prod(z ** np.array(m)) for m, c in p.items()) for p in phi])
-            return [T @ np.concatenate([y, z])]
-        halves = []
-        if dz == 1:                    # the smooth curve u(tau) = T (phi(tau), tau), both half-branches
-            from .germ_types import HalfBranch
-            co = np.zeros((d, order + 1))
-            for j, pj in enumerate(phi):
-                for m, c in pj.items():
-                    if m[0] <= order:
-                        co[:, m[0]] += T[:, j] * float(c)
-            co[:, 1] += T[:, k]
-            sgn = (-1.0) ** np.arange(order + 1)
-            t = co[:, 1] / np.linalg.norm(co[:, 1])
-            halves = [HalfBranch(t, True, 1, co), HalfBranch(-t, True, 1, co * sgn)]
-        return SplitGerm(dz, halves, "regular", order, 2, [], 1, dz, d, sequence=[(1, d), (2, dz)],
-                         components=({"dimension": dz, "smooth": True},), method="sheets", sampler=sampler)
-    p = min(sum(m) for m in h)
-    H = {m: c for m, c in h.items() if sum(m) == p}
-    definite = False
-    if dz == 1:
-        c = next(iter(H.values()))
-        definite = p % 2 == 0 and c * sign > 0
-    elif p == 2:
-        ev = np.linalg.eigvalsh(_symmetric(H, dz)) * sign
-        definite = bool(np.min(ev) > tols.rank * max(float(np.max(np.abs(ev))), 1e-300))
-    if definite:
-        return SplitGerm(0, [], "isolated", order, 2, [], p, 0, d, sequence=[(i, dz if i < p else 0)
-                                                                            for i in range(1, p + 1)],
-                         components=({"dimension": 0, "smooth": True},), method="morse")
+    if len(eqs) == 1:
+        return _union(eqs[0], d, order, exact, tols, sub_germ)
     return None
 
 
