@@ -163,7 +163,8 @@ DELTA_RUN = """
 import json, sys
 sys.path.insert(0, {tests!r})
 from test_germs_any_dimension import _delta_flattened
-from pinlocal.analysis import analyze, analysis_json
+from pinlocal.analysis import analyze
+from pinlocal.report import analysis_json
 m, q = _delta_flattened()
 print(json.dumps(analysis_json(analyze(m, q=q))))
 """

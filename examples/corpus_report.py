@@ -39,7 +39,7 @@ from pinlocal.io.urdf_tree import urdf_tree_differences  # noqa: E402
 
 try:  # imported once here so that the per-robot times do not include module imports
     from pinlocal.actuation import analyze  # noqa: E402  (the analysis plus the actuation object)
-    from pinlocal.analysis import analysis_json  # noqa: E402
+    from pinlocal.report import analysis_json  # noqa: E402
 except ImportError:  # pragma: no cover - the analysis issue is not merged
     analyze = analysis_json = None
 import pinocchio  # noqa: E402,F401  (same reason)

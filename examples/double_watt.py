@@ -12,11 +12,9 @@ import time
 import numpy as np
 
 import pinlocal
-from pinlocal.analysis import analysis_text, analyze, approximation
-from pinlocal.cones import linear_forms_text
-from pinlocal.local import reduce
+from pinlocal.analysis import analyze, approximation
 from pinlocal.motions import LoopClosure, correct
-from pinlocal.report import expansion_text
+from pinlocal.report import analysis_text, expansion_text
 
 
 def main() -> None:

@@ -9,8 +9,8 @@ Run:  python examples/four_bar.py
 import numpy as np
 
 import pinlocal
-from pinlocal.analysis import analysis_text, analyze, approximation
-from pinlocal.report import expansion_text
+from pinlocal.analysis import analyze, approximation
+from pinlocal.report import analysis_text, expansion_text
 
 
 def main() -> None:

@@ -137,7 +137,7 @@ def _names(text: str | None) -> list[str] | None:
 def cmd_analyze(args: argparse.Namespace) -> int:
     from dataclasses import replace
     from .actuation import analyze
-    from .analysis import analysis_json, analysis_text
+    from .report import analysis_json, analysis_text
     if args.order is not None:
         _positive_order(args, args.order)
     mech, q = load_model(args)
@@ -150,7 +150,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_minors(args: argparse.Namespace) -> int:
-    from .minors import minors_json, minors_text, minor_differentials
+    from .minors import minor_differentials
+    from .report import minors_json, minors_text
     order = _positive_order(args, args.order)
     _positive_order(args, args.k, "--k")
     mech, q = load_model(args)

@@ -44,7 +44,7 @@ from .mechanism import Mechanism
 from .rings import ExactRing, FloatPolyRing, NumericRing
 from .screws import bracket_c, hat_c, matmul_c
 
-__all__ = ["LoopSeries", "Expansion", "expand_loop", "expand", "evaluate", "loop_constants"]
+__all__ = ["LoopSeries", "Expansion", "expand_loop", "expand", "evaluate", "loop_constants", "poly_to_sympy"]
 
 
 @dataclass(frozen=True)
@@ -206,6 +206,29 @@ class Expansion:
             t = self.taylor_term(l, i)
             acc = [[acc[a][b] + t[a][b] for b in range(4)] for a in range(3)]
         return acc
+
+
+def poly_to_sympy(expansion: Expansion, c: Any, joints: Sequence[int], tol: float = 0.0) -> Any:
+    """One coefficient ``c`` of ``expansion`` as a sympy expression in ``x1..xn`` (and the parameters).
+
+    A conversion of a ring element, used by :class:`pinlocal.analysis.LocalSystem` and the
+    reports; ``joints`` are the loop's joint indices (floating terms are stored per loop),
+    ``tol`` drops floating terms of smaller magnitude.
+    """
+    import sympy as sp
+
+    ring = expansion.ring
+    if ring.exact:
+        return ring.sympy(c)
+    xs = sp.symbols(f"x1:{expansion.mechanism.n + 1}")
+    out = sp.Integer(0)
+    for e, v in ring.terms(c, joints, tol):
+        t = sp.Float(v, 15)
+        for x, k in zip(xs, e):
+            if k:
+                t *= x ** k
+        out += t
+    return out
 
 
 def _inv_factorial(k: int, ring: Any) -> Any:

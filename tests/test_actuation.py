@@ -177,7 +177,8 @@ def test_no_inputs_no_actuation_and_unchanged():
     m = pinlocal.load(pinlocal.model_path("five_bar"))          # no `actuated`
     a = analyze(m)
     assert a.actuation is None
-    from pinlocal.analysis import analysis_json, analyze as core
+    from pinlocal.analysis import analyze as core
+    from pinlocal.report import analysis_json
     doc, ref = analysis_json(a), analysis_json(core(m))
     assert doc["actuation"] is None and doc == ref
 
@@ -413,7 +414,8 @@ def test_margin_vanishes_at_the_singularity_only():
 
 def test_robot_without_name_mot_unchanged_and_mjcf_body_outputs():
     pytest.importorskip("pinocchio")
-    from pinlocal.analysis import analysis_json, analyze as core
+    from pinlocal.analysis import analyze as core
+    from pinlocal.report import analysis_json
     m = pinlocal.load(pinlocal.model_path("bennett_mjcf.xml"))
     assert m.actuated == ()
     a = analyze(m)

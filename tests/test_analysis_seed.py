@@ -16,7 +16,8 @@ import pytest
 import sympy as sp
 
 import pinlocal
-from pinlocal.analysis import analyze, analysis_json, analysis_text, approximation
+from pinlocal.analysis import analyze, approximation
+from pinlocal.report import analysis_json, analysis_text
 from pinlocal.motions import LoopClosure, correct
 
 x1, x2, x3, x4, x5, x6, x7, x8, x9, x10 = X = sp.symbols("x1:11")

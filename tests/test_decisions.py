@@ -20,7 +20,8 @@ import pytest
 import sympy as sp
 
 import pinlocal
-from pinlocal.analysis import analysis_json, analysis_text, analyze, max_rank, screw_algebra_bound
+from pinlocal.analysis import analyze, max_rank, screw_algebra_bound
+from pinlocal.report import analysis_json, analysis_text
 from pinlocal.conditioning import sigma_gradient
 from pinlocal.motions import LoopClosure, correct
 

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import pinlocal
-from pinlocal.analysis import analysis_json, analyze
+from pinlocal.analysis import analyze
+from pinlocal.report import analysis_json
 from pinlocal.errors import UnsupportedError
 from pinlocal.local import germ, reduce
 from pinlocal.local.splitting import germ_components, hensel_factors

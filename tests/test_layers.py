@@ -124,3 +124,34 @@ def test_lower_layers_do_not_import_higher_ones():
                 "pinlocal.expansion", "pinlocal.local", "pinlocal.continuation", "pinlocal.analysis"):
         above = {m for m in reach(low) if m.startswith(("pinlocal.viz", "pinlocal.cli", "pinlocal.motions"))}
         assert not above, (low, above)
+
+
+def test_engine_modules_do_not_import_the_report_layer():
+    """Engine modules compute results; ``pinlocal.report`` renders them and sits above them.
+
+    The one allowed call upwards is the notebook hook ``Analysis._repr_html_`` (the protocol wants
+    the method on the object); it is excluded here, and ``report.analysis`` must not import
+    ``analysis`` back (the cycle test above would fail).
+    """
+    mods = _modules()
+    graph: dict[str, set[str]] = {m: set() for m in mods}
+    for m, p in mods.items():
+        with open(p, encoding="utf-8") as fh:
+            tree = ast.parse(fh.read())
+        hook = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef) and f.name == "_repr_html_"
+                for n in ast.walk(f)}
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)) and id(node) not in hook:
+                graph[m].update(_targets(mods, m, node))
+    engine = [m for m in mods if m.startswith(("pinlocal.local", "pinlocal.rings")) or m in (
+        "pinlocal.expansion", "pinlocal.analysis", "pinlocal.minors", "pinlocal.strata", "pinlocal.cones",
+        "pinlocal.continuation", "pinlocal.conditioning", "pinlocal.actuation", "pinlocal.mechanism")]
+    for low in engine:
+        seen, todo = set(), list(graph[low])
+        while todo:
+            t = todo.pop()
+            if t not in seen:
+                seen.add(t)
+                todo.extend(graph[t])
+        assert not {t for t in seen if t.startswith("pinlocal.report")}, low
+    assert "pinlocal.analysis" not in graph["pinlocal.report.analysis"]

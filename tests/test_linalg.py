@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import pinlocal
-from pinlocal.analysis import analysis_json, analyze
+from pinlocal.analysis import analyze
+from pinlocal.report import analysis_json
 from pinlocal.linalg import exact_kernel, exact_rank, kernel_basis, numerical_rank, pivots, rref_pivots
 from pinlocal.tolerances import DEFAULT_TOLERANCES, Tolerances
 

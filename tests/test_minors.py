@@ -17,8 +17,8 @@ from hypothesis import given, settings, strategies as st
 
 import pinlocal
 from pinlocal.mechanism import Joint, Loop, Mechanism
-from pinlocal.minors import (minor_differentials, minor_sympy, minors_json, minors_text,
-                             seed_minor_count, det_c, compositions)
+from pinlocal.minors import minor_differentials, seed_minor_count, det_c, compositions
+from pinlocal.report import minor_sympy, minors_json, minors_text
 
 x1, x2, x3, x4 = sp.symbols("x1:5")
 L = sp.Symbol("L")

@@ -182,7 +182,8 @@ def test_floating_model_gives_the_exact_answer():
 
 
 def test_analyze_reports_strata():
-    from pinlocal.analysis import analysis_json, analyze
+    from pinlocal.analysis import analyze
+    from pinlocal.report import analysis_json
     doc = analysis_json(analyze(_load("double_watt")))
     assert doc["rank_strata"] == [{"k": 9, "local_dimension": 0}]
     assert doc["singularity"]["kinematic"] is True

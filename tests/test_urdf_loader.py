@@ -70,7 +70,8 @@ def test_seed_models_as_urdf_have_the_toml_analysis():
         u = pinlocal.load(os.path.join(MODELS, name + ".urdf"))
         t = pinlocal.load(os.path.join(MODELS, name + ".toml"))
         ru, rt = analysis.analyze(u), analysis.analyze(t)
-        ju, jt = analysis.analysis_json(ru), analysis.analysis_json(rt)
+        from pinlocal.report import analysis_json
+        ju, jt = analysis_json(ru), analysis_json(rt)
         for key in ("rank", "max_rank", "differential_dof", "local_dof", "type", "singularity"):
             assert ju[key] == jt[key], (name, key)
 

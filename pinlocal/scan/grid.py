@@ -26,7 +26,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..analysis import analysis_json, analyze
+from ..analysis import analyze
+from ..report import analysis_json
 from ..errors import ModelError, NotClosedError, UnsupportedError
 from ..linalg import numerical_rank, rank_and_singular_values
 from ..mechanism import Mechanism

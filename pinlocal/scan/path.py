@@ -30,7 +30,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..actuation import analyze
-from ..analysis import analysis_json
+from ..report import analysis_json
 from ..budget import checkpoint
 from ..progress import progress
 from ..errors import ModelError, UnsupportedError

@@ -1,4 +1,4 @@
-"""Rendering of results: polynomials as JSON term lists, text and LaTeX (SPEC 5).
+"""Rendering of expansions: polynomials as JSON term lists, text and LaTeX (SPEC 5.1).
 
 JSON polynomials are lists of ``[exponents, coefficient]`` pairs; exponents
 have one integer per joint variable followed by one per symbolic parameter;
@@ -11,8 +11,8 @@ from typing import Any, Sequence
 
 import sympy as sp
 
-from .expansion import Expansion
-from .validate import one_line
+from ..expansion import Expansion, poly_to_sympy
+from ..validate import one_line
 
 __all__ = ["poly_terms_json", "poly_to_sympy", "expansion_json", "expansion_text", "expansion_latex",
            "format_coefficient"]
@@ -36,22 +36,6 @@ def poly_terms_json(expansion: Expansion, c: Any, joints: Sequence[int], tol: fl
         npar = len(expansion.mechanism.parameters) if getattr(ring, "parameters", ()) else 0
         terms = [(e + (0,) * npar, v) for e, v in terms]
     return [[list(e), format_coefficient(v, ring.exact)] for e, v in terms]
-
-
-def poly_to_sympy(expansion: Expansion, c: Any, joints: Sequence[int], tol: float = 0.0) -> sp.Expr:
-    """A sympy expression in ``x1..xn`` (and the parameters) for display."""
-    ring = expansion.ring
-    if ring.exact:
-        return ring.sympy(c)
-    xs = sp.symbols(f"x1:{expansion.mechanism.n + 1}")
-    out = sp.Integer(0)
-    for e, v in ring.terms(c, joints, tol):
-        t = sp.Float(v, 15)
-        for x, k in zip(xs, e):
-            if k:
-                t *= x ** k
-        out += t
-    return out
 
 
 def _variables(expansion: Expansion) -> list[str]:
