@@ -186,7 +186,7 @@ def test_helical_screw_model_against_pinocchio(tmp_path):
 
 def test_docstring_examples():
     import doctest
-    import pinlocal.io.pinocchio as mod
+    import pinlocal.io.pinocchio.reader as mod
     result = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 0
 

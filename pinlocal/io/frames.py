@@ -66,14 +66,8 @@ def frame_jacobian(mech: Mechanism, frame: str, q: Sequence[float] | None = None
     pin.updateFramePlacements(model, data)
     B = _swap(np.array(Jall).reshape(6, -1))          # column v: twist of Pinocchio velocity v, world
     F = _swap(np.array(pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.WORLD)).reshape(6, -1))
-    col = [None if jm.kind == "closure" else model.joints[jm.pin_joint].idx_v + jm.index for jm in robot.joint_map]
-    groups: dict[int, list[int]] = {}
-    for g in robot.charts:
-        for i in g:
-            groups[i] = list(g)
-    for i, jm in enumerate(robot.joint_map):
-        if jm.kind == "spherical":
-            groups[i] = [k for k, o in enumerate(robot.joint_map) if o.pin_joint == jm.pin_joint]
+    col = robot.velocity_columns()
+    groups = robot.chart_spans()
     S = world_screws(mech, qv) if groups else None
     out = np.zeros((6, mech.n))
     for i, c in enumerate(col):

@@ -22,7 +22,7 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import ModelError
-from .pinocchio import _pin, _swap
+from .pinocchio.robot import _pin, world_jacobian
 from .urdf import _quiet_stderr
 
 __all__ = ["TreeJoint", "yourdfpy_tree", "pinocchio_tree", "compare_trees", "urdf_tree_differences"]
@@ -118,7 +118,7 @@ def pinocchio_tree(path: str, mimic: Mapping[str, tuple[str, float, float]] | No
         short = jm.shortname()
         if jm.nv != 1:
             continue
-        J = _swap(np.array(pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.WORLD))[:, jm.idx_v])
+        J = world_jacobian(model, data, jid)[:, jm.idx_v]
         prismatic = short.startswith("JointModelP")
         axis = J[3:] if prismatic else J[:3]
         kind = "prismatic" if prismatic else ("continuous" if "RUB" in short or "Unbounded" in short else "revolute")
