@@ -102,7 +102,7 @@ def resolve_outputs(mech: Mechanism, outputs: Sequence[str] | None) -> tuple[Out
         paths = body_paths(mech)
         if o not in paths:
             raise ModelError(f"{where}: --outputs: '{o}' is not a body of the model (bodies: {', '.join(paths)})")
-        if not paths[o][0]:
+        if not paths[o].joints:
             raise ModelError(f"{where}: --outputs: '{o}' is the ground (it cannot move)")
         out.append(Output(o, o, "bodies"))
     return tuple(out)
@@ -216,10 +216,10 @@ def _exact_outputs(mech: Mechanism, outputs: Sequence[Output]) -> flint.fmpq_mat
         return M
     paths = body_paths(mech)
     for b, o in enumerate(outputs):
-        js, ss = paths[o.body]
-        for j, s in zip(js, ss):
+        path = paths[o.body]
+        for j, z in zip(path.joints, mech.chain_reference_screws(path)):     # s Y_j, or s a Y_m (mimic)
             for c in range(6):
-                M[6 * b + c, j] += s * to_fmpq(sp.sympify(mech.joints[j].screw[c]))
+                M[6 * b + c, j] += to_fmpq(sp.sympify(z[c]))
     return M
 
 
@@ -286,8 +286,7 @@ def welded_linkage(mech: Mechanism, q: Sequence[float] | None, bodies: Sequence[
     paths = body_paths(base)
     loops = list(base.loops)
     for b in bodies:
-        js, ss = paths[b]
-        loops.append(Loop(f"weld {b}", js, ss))
+        loops.append(replace(paths[b], name=f"weld {b}"))
     return replace(base, name=f"{base.name} (fixed: {', '.join(bodies)})", loops=tuple(loops))
 
 
@@ -685,7 +684,7 @@ def moving_bodies(mech: Mechanism, q, x: np.ndarray, rtol: float = 1e-6) -> list
     if not has_bodies(mech):
         return []
     paths = body_paths(mech)
-    tw = {b: body_twist_jacobian(mech, b, q) @ x for b, (js, _) in paths.items() if js}
+    tw = {b: body_twist_jacobian(mech, b, q) @ x for b, path in paths.items() if path.joints}
     top = max((float(np.linalg.norm(v)) for v in tw.values()), default=0.0)
     return [b for b, v in tw.items() if top > 0 and float(np.linalg.norm(v)) > rtol * top and "#" not in b]
 

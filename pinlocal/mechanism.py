@@ -258,7 +258,10 @@ class Mechanism:
         through this method (or :meth:`loop_screw_array`), so that mimic
         positions are never read as their leader's screw.
         """
-        loop = self.loops[l]
+        return self.chain_reference_screws(self.loops[l])
+
+    def chain_reference_screws(self, loop: Loop) -> list[tuple]:
+        """:meth:`loop_reference_screws` of any chain of positions (a loop, or a body's tree path)."""
         out = []
         for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
             mi = loop.mimic[k] if loop.mimic else -1

@@ -10,7 +10,9 @@ swaps it to omega first and maps its columns to the mechanism's joint variables:
   variables are a chart of SO(3) that is not Pinocchio's): the world screw ``S_i(q)`` of the mechanism
   joint is written in the joint's column block (``S_i = B c``, least squares) and the frame's block
   applied to ``c``;
-* the spherical joints of ``3d`` closures carry no Pinocchio body: zero.
+* the spherical joints of ``3d`` closures carry no Pinocchio body: zero;
+* a mimic joint held as an ordinary Pinocchio joint (URDF ``<mimic>``): its column times the
+  multiplier is added to its leader's (chain rule).
 """
 from __future__ import annotations
 
@@ -41,8 +43,11 @@ def frame_body(mech: Mechanism, frame: str) -> str:
     jid = int(model.frames[model.getFrameId(frame)].parentJoint)
     if jid == 0:
         raise ModelError(f"{mech.source or mech.name}: --outputs: '{frame}' is fixed to the ground (it cannot move)")
-    last = [i for i, jm in enumerate(robot.joint_map) if jm.pin_joint == jid and jm.kind != "closure"][-1]
-    return mech.joints[last].bodies[1]
+    last = [i for i, jm in enumerate(robot.joint_map) if jm.pin_joint == jid and jm.kind != "closure"]
+    if last:
+        return mech.joints[last[-1]].bodies[1]
+    # a frame carried by a mimic joint (URDF <mimic> or JointModelMimic): the mimic's moved body
+    return next(mi.bodies[1] for mi in mech.mimics if mi.name == model.names[jid])
 
 
 def frame_jacobian(mech: Mechanism, frame: str, q: Sequence[float] | None = None) -> np.ndarray:
@@ -79,4 +84,8 @@ def frame_jacobian(mech: Mechanism, frame: str, q: Sequence[float] | None = None
         cs = [col[k] for k in groups[i]]
         coef = np.linalg.lstsq(B[:, cs], S[i], rcond=None)[0]
         out[:, i] = F[:, cs] @ coef
+    # mimic joints held as ordinary Pinocchio joints: their column enters the leader's with the multiplier
+    # (chain rule); Pinocchio's own JointModelMimic shares its leader's velocity, already in that column
+    for jid, leader, a, _ in robot.mimic_map:
+        out[:, leader] += a * F[:, model.joints[jid].idx_v]
     return out

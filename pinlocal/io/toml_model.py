@@ -161,7 +161,8 @@ def _mimic_spec(jr: dict, jname: str, symbols: dict, where: str) -> tuple[str, s
         raise ModelError(f'{where}.mimic: expected a table {{ joint = "...", multiplier = ..., offset = ... }}')
     extra = set(raw) - _MIMIC_KEYS
     if extra:
-        raise ModelError(f"{where}.mimic: unknown field '{sorted(extra)[0]}' (expected {', '.join(sorted(_MIMIC_KEYS))})")
+        raise ModelError(f"{where}.mimic: unknown field '{sorted(extra)[0]}' "
+                         f"(expected {', '.join(sorted(_MIMIC_KEYS))})")
     leader = raw.get("joint")
     if not isinstance(leader, (str, int)) or isinstance(leader, bool):
         raise ModelError(f"{where}.mimic.joint: expected the name of the joint it follows")

@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from ..actuation import resolve_outputs
-from ..bodies import body_paths, body_twist_jacobian, has_bodies, rebased
+from ..bodies import body_motion, body_twist_jacobian, has_bodies, rebased
 from ..mechanism import Mechanism
 from . import primitives as pr
 from .geometry import bar_radius, joint_points, linkage_geometry
@@ -43,12 +43,7 @@ def _output_placement(mech: Mechanism, name: str, body: str, q0: np.ndarray, anc
         data = model.createData()
         pin.framesForwardKinematics(model, data, robot.pin_configuration(q0))
         return np.array(data.oMf[model.getFrameId(name)].homogeneous)
-    from ..screws import exp_screw
-    js, ss = body_paths(mech)[body]
-    Y = mech.screw_array()
-    g = np.eye(4)
-    for j, s in zip(js, ss):
-        g = g @ exp_screw(s * Y[j], q0[j])
+    g = body_motion(mech, body, q0)
     T = np.eye(4)
     T[:3, :3] = g[:3, :3]
     T[:3, 3] = anchor
