@@ -7,6 +7,7 @@ of parameters and numbers (``"2*L"``); strings are parsed by
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from typing import Any
 
 import sympy as sp
@@ -23,7 +24,7 @@ from ..screws import helical_screw, prismatic_screw, revolute_screw
 
 __all__ = ["load_toml", "mechanism_from_dict"]
 
-_JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies", "actuated", "mimic"}
+_JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies", "actuated", "mimic", "limits"}
 _MIMIC_KEYS = {"joint", "multiplier", "offset"}
 _LOOP_KEYS = {"name", "joints"}
 _TOP_KEYS = {"name", "description", "parameters", "joint", "loop"}
@@ -249,6 +250,19 @@ def _explicit_loops(loops_raw: object, names: list[str], refs: list[tuple[int, i
     return loops
 
 
+def _limits(jr: dict, where: str) -> tuple[float, float] | None:
+    """The joint's optional ``limits = [lower, upper]`` (radians / model length units); ``None`` if absent."""
+    if "limits" not in jr:
+        return None
+    raw = jr["limits"]
+    if not isinstance(raw, list) or len(raw) != 2:
+        raise ModelError(f"{where}.limits: expected [lower, upper]")
+    lo, hi = (float(parse_number(v, {}, f"{where}.limits[{i}]")) for i, v in enumerate(raw))
+    if not lo < hi:
+        raise ModelError(f"{where}.limits: lower {lo:g} must be below upper {hi:g}")
+    return lo, hi
+
+
 def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     """Build a :class:`Mechanism` from the parsed TOML document (see SPEC 4.1)."""
     if not isinstance(data, dict):
@@ -283,6 +297,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     notes: list[str] = []
     names: list[str] = []
     actuated: list[str] = []
+    limits: dict[str, tuple[float, float]] = {}
     for k, jr in enumerate(joints_raw):
         where = f"{source}: joint[{k + 1}]"
         if not isinstance(jr, dict):
@@ -314,9 +329,13 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
             bodies = (bodies[0], bodies[1])
         if _actuated(jr, where):
             actuated.append(jname)
+        lim = _limits(jr, where)
+        if lim is not None:
+            limits[jname] = lim
         parsed.append((Joint(jname, jtype, tuple(sp.expand(e) for e in screw), bodies), mimic))
         names.append(jname)
     joints, mimics, refs = _split_mimics(parsed, source)
+    mimics = [replace(m, limits=limits[m.name]) if m.name in limits else m for m in mimics]
 
     loops_raw = data.get("loop")
     if loops_raw is not None:
@@ -337,4 +356,5 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     return Mechanism(name=name, joints=tuple(joints), loops=tuple(loops),
                      parameters=tuple(symbols), parameter_values=values,
                      description=str(description), source=source, actuated=tuple(actuated),
-                     notes=tuple(notes), mimics=tuple(mimics))
+                     notes=tuple(notes), mimics=tuple(mimics),
+                     limits=tuple(limits.get(j.name) for j in joints) if limits else ())
