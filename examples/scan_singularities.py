@@ -6,7 +6,10 @@
    bifurcations the crank angle cannot decide; --branch 1 goes straight on;
 3. symmetric 5-bar on an 11 x 11 grid of its inputs: the type I curve and the workspace boundary
    (type II); a colour map with the singular curves (scan_grid.png);
-4. flat 4-bar family: the critical designs p = 1 and p = 3 where the type of q0 changes.
+4. the 5-bar on a straight input path tangent to its type I curve: the singular value touches zero
+   between two samples (t = 4.37) without changing sign;
+5. the slider-crank with a limit on its slider: the scan stops where the path reaches it;
+6. flat 4-bar family: the critical designs p = 1 and p = 3 where the type of q0 changes.
 
 Usage: ``python examples/scan_singularities.py [OUT_DIR]`` (default: no files, only text).
 """
@@ -15,6 +18,9 @@ from __future__ import annotations
 import math
 import os
 import sys
+from dataclasses import replace
+
+import numpy as np
 
 import numpy as np
 
@@ -41,6 +47,19 @@ def run(out_dir: str | None = None) -> dict:
     if out_dir:
         from pinlocal.viz.scan_plot import save_scan_plot
         save_scan_plot(r, os.path.join(out_dir, "scan_grid.png"))
+
+    # a touching zero between samples: the input path is tangent to the type I curve at t = 4.37
+    k = np.arange(11)
+    path = {"1": -math.pi / 6 + 0.09 * (k - 4.37), "5": -math.pi / 6 + 0.21 * (k - 4.37)}
+    r = pinlocal.scan(fb, path=path, outputs=["link3"], show_progress=False)
+    print(scan_text(r), "\n")
+    res["touch"] = r.events[0].t
+
+    # a joint limit on the slider (passive): the scan stops where the path reaches it
+    lim = replace(sc, limits=(None, None, None, (-1.0, 0.5)))
+    r = pinlocal.scan(lim, sweep={"A": (0.0, -0.6, 7)}, show_progress=False)
+    print(scan_text(r), "\n")
+    res["limit"] = float(r.events[-1].drive[0])
 
     ff = pinlocal.load(pinlocal.model_path("flat_four_bar_family"))
     r = pinlocal.scan(ff, sweep={"p": (0.55, 4.05, 8)}, show_progress=False)

@@ -22,7 +22,7 @@ import numpy as np
 
 from .mechanism import Mechanism
 
-__all__ = ["LimitHit", "joint_values", "violations", "bounds_for", "limit_crossing", "limit_notes"]
+__all__ = ["LimitHit", "joint_values", "violations", "bounds_for", "limit_crossing", "limit_margin", "limit_notes"]
 
 
 @dataclass(frozen=True)
@@ -136,6 +136,18 @@ def limit_crossing(mech: Mechanism, q_a: Sequence[float], q_b: Sequence[float]
                 if best is None or t < best[0]:
                     best = (float(min(1.0, max(0.0, t))), LimitHit(name, bound, lo, hi, side))
     return best
+
+
+def limit_margin(mech: Mechanism, q: Sequence[float], hit: LimitHit) -> float:
+    """Signed distance of joint ``hit.joint`` at ``q`` from its ``hit.side`` limit: positive inside the range.
+
+    A smooth function of ``q`` (the loader's joint value is affine in the variables, or the chart map):
+    ``scan`` locates the limit on the path as its zero.
+    """
+    for name, v, (lo, hi) in _entries(mech, joint_values(mech, q)):
+        if name == hit.joint:
+            return v - lo if hit.side == "lower" else hi - v
+    raise KeyError(hit.joint)
 
 
 def limit_notes(mech: Mechanism, q: Sequence[float] | None = None,

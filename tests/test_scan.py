@@ -184,10 +184,15 @@ def test_readme_scan_example_and_example_script(monkeypatch, capsys):
     with contextlib.redirect_stdout(out):
         exec(compile(code, "README.md", "exec"), {})
     lines = out.getvalue().splitlines()
-    assert lines == ["[(-0.785398, ('type_I',)), (2.356194, ('type_I',))]", "True (31, 4)"]
+    # the limit: x_P = 1/2 where cos(pi/4 + x_A) = 37 / (28 sqrt2), x_A = -0.1 t (tests/test_scan_limits.py)
+    t_lim = (math.acos(37 / (28 * math.sqrt(2))) - math.pi / 4) / -0.1
+    assert lines == ["[(-0.785398, ('type_I',)), (2.356194, ('type_I',))]", "True (31, 4)",
+                     f"('limit',) {round(t_lim, 9)}"]
     mod = runpy.run_path(os.path.join(root, "examples", "scan_singularities.py"))
     res = mod["run"](None)
     capsys.readouterr()
     assert res["dead_centres"] == pytest.approx([-math.pi / 4, 3 * math.pi / 4], abs=1e-9)
     assert res["bifurcations"] == pytest.approx([math.pi / 2, 3 * math.pi / 2], abs=1e-8)
     assert res["critical_designs"] == pytest.approx([1.0, 3.0], abs=1e-8) and res["grid_curves"] > 0
+    assert res["limit"] == pytest.approx(math.acos(37 / (28 * math.sqrt(2))) - math.pi / 4, abs=1e-9)
+    assert res["touch"] == pytest.approx(4.37, abs=1e-9)

@@ -129,11 +129,14 @@ def test_dask_cluster_gives_the_serial_result(five_bar):
     assert json.dumps(scan_json(parallel)) == json.dumps(scan_json(serial))
 
 
-def test_delta_robot_path_through_type_II_overlap():
+@pytest.mark.parametrize("N", [16, 14])
+def test_delta_robot_path_through_type_II_overlap(N):
     """Corpus delta (planar 5-bar, effector kept parallel): the connecting rods can only align folded,
     A1 = A2 (elbows coincide), where the effector swings about them with the motors locked (type II,
     constructed in closed form as in tests/test_actuation_corpus.py).  A straight motor path through
-    the motor values of that configuration meets it at s = 1."""
+    the motor values of that configuration meets it at s = 1: on the sample t = 10 (N = 16), or between
+    samples at t = 26/3 (N = 14), where the smallest singular value of the passive part is V-shaped
+    and the test function does not change sign (a touching zero between accepted points)."""
     tac = pytest.importorskip("test_actuation_corpus")
     if not tac.CORPUS:
         pytest.skip("corpus not available (../shared)")
@@ -150,11 +153,11 @@ def test_delta_robot_path_through_type_II_overlap():
                           "transmission_connecting_rod": dc2})
     assert m.closure_residual(q2) < 1e-12
     mot = [m.joint_index(j) for j in m.actuated]
-    s = np.linspace(0.0, 1.5, 16)            # s = 1 is the sample t = 10
+    s = np.linspace(0.0, 1.5, N)             # s = 1 at t = (N - 1) / 1.5
     path = {j: P.q0[k] + s * (q2[k] - P.q0[k]) for j, k in zip(m.actuated, mot)}
     r = scan(m, path=path, outputs=["effector"], show_progress=False)
     assert r.completed
     (ev,) = [e for e in r.events if "type_II" in e.kinds]
-    assert ev.t == pytest.approx(10.0, abs=1e-9) and "turning" not in ev.kinds
+    assert ev.t == pytest.approx((N - 1) / 1.5, abs=1e-9) and "turning" not in ev.kinds
     assert np.linalg.norm(P.point("free1_rod1", ev.configuration) - P.point("free1_rod2", ev.configuration)) < 1e-9
     assert ev.analysis["actuation"]["type_II"] is True

@@ -35,7 +35,8 @@ from ..linalg import rank_and_singular_values
 from ..mechanism import Mechanism
 
 __all__ = ["characteristic_length", "Monitors", "numerical_rank", "frames", "tau", "locate_rank_drop",
-           "locate_fold", "locate_dip", "newton_extended"]
+           "locate_fold", "locate_dip", "locate_touch", "path_tangent", "tau_slopes", "touch_candidate",
+           "newton_extended"]
 
 T_TOL = 1e-9                 # required accuracy of located events in the path parameter
 
@@ -383,3 +384,116 @@ def locate_fold(tracker, monitors: Monitors, q_a: np.ndarray, t_a: float, t_max:
     if not ok:
         return None
     return Located(t, q, "drive", sigma_restricted(monitors.matrices(tracker.system, q)["drive"], R), True)
+
+
+# --------------------------------------------------------------------------- touching zeros between points
+
+def path_tangent(tracker, q: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """``dq/dt`` on ``V`` at a closed ``q`` with the drive moving at ``rate`` (least squares on the passive part)."""
+    _, A = tracker.system.evaluate(q)
+    D = list(tracker.drive.joints)
+    P = tracker.passive
+    dq = np.zeros(q.size)
+    dq[D] = rate
+    if P:
+        dq[P] = np.linalg.lstsq(A[:, P], -A[:, D] @ rate, rcond=1e-13)[0]
+    return dq
+
+
+_FD_STEP = 1e-3      # central differences along the tangent, Richardson-extrapolated (error ~ h^4, rounding ~ eps / h)
+
+
+def tau_slopes(tracker, monitors: Monitors, q: np.ndarray, rate: np.ndarray, frames_of: dict,
+               names: Sequence[str], extrapolate: bool = True) -> dict[str, tuple[float, float]]:
+    """``(tau, d tau / dt)`` of each monitor in ``names`` at a closed ``q``, with the frames ``frames_of[name]``.
+
+    ``tau = det(L^T M R)`` (:func:`tau`) is a smooth function of ``t`` that vanishes where ``M`` loses
+    rank.  Its derivative is ``D tau(q)[dq/dt]`` with the path tangent :func:`path_tangent` (the
+    matrices are smooth functions of any ``q``, closed or not, so the chain rule needs no point of
+    ``V`` but ``q``): central differences at ``h`` and ``2h`` along the tangent, Richardson-extrapolated
+    (``extrapolate=False``: at ``h`` only, enough for the sign of the slope).  The generic kernel of ``M`` is
+    outside ``span R``, so ``tau`` stays smooth and well scaled where ``sigma_rho`` meets the
+    structural zeros of ``M`` (unlike the singular vectors of ``sigma_rho`` there).
+    """
+    system = tracker.system
+    dq = path_tangent(tracker, q, rate)
+    h = _FD_STEP / max(1.0, float(np.linalg.norm(dq)))
+    M0 = monitors.matrices(system, q)
+    Ms = {c: monitors.matrices(system, q + c * h * dq) for c in ((-2, -1, 1, 2) if extrapolate else (-1, 1))}
+    out = {}
+    for k in names:
+        L, R = frames_of[k]
+        f = {c: tau(Ms[c][k], L, R) for c in Ms}
+        d1 = (f[1] - f[-1]) / (2 * h)
+        if extrapolate:
+            d1 = (4 * d1 - (f[2] - f[-2]) / (4 * h)) / 3       # Richardson: error O(h^4)
+        out[k] = (tau(M0[k], L, R), d1)
+    return out
+
+
+def touch_candidate(f_a: float, df_a: float, f_b: float, df_b: float, dt: float, share: float = 0.25) -> bool:
+    """Whether the test function ``f = tau`` (positive at both ends) may touch zero inside a step ``dt``.
+
+    Needs a minimum inside (``df_a < 0 < df_b``) whose depth, predicted by the cubic Hermite model
+    from the values and slopes at the two ends, is below ``share`` of the smaller end value (exact
+    for the quadratic ``tau`` of a double zero: a singular value touching zero, or two vanishing
+    together).
+    """
+    if not (df_a < 0 < df_b and f_a > 0 and f_b > 0):
+        return False
+    x = np.linspace(0.0, 1.0, 201)
+    model = ((2 * x**3 - 3 * x**2 + 1) * f_a + (x**3 - 2 * x**2 + x) * dt * df_a
+             + (-2 * x**3 + 3 * x**2) * f_b + (x**3 - x**2) * dt * df_b)
+    return bool(model.min() < share * min(f_a, f_b))
+
+
+def locate_touch(tracker, monitors: Monitors, name: str, pred, t_a: float, t_b: float, frames_ab: tuple,
+                 rho: int, rate: np.ndarray) -> list[Located]:
+    """Zeros of ``tau`` near its minimum inside ``[t_a, t_b]`` where its sign is the same at both ends.
+
+    ``q(t)`` from the series predictor ``pred`` (at the step's start) and the corrector;
+    ``frames_ab = (L, R)`` of the step's start.  The slope (:func:`tau_slopes`) has a simple root
+    ``t_m`` at the minimum, found by Brent's method to ``1e-13`` in ``t``: at an even-order zero of
+    ``tau`` (a double zero) that is the zero itself (the zero's value fixes ``t`` only to the square
+    root of the rounding level, its slope to the rounding level).  When ``M`` keeps its rank at
+    ``t_m`` and ``tau(t_m) < 0``, the sign
+    changed twice inside the step (two simple zeros, e.g. a rank drop and a zero of ``tau`` where the
+    frozen frames lose the range of ``M``): each is bracketed by ``t_m`` and located by Brent's method
+    on ``tau``.  A zero is reported only when the numerical rank of the monitored matrix there is
+    below ``rho``.
+    """
+    from scipy.optimize import brentq
+    memo: dict[float, np.ndarray] = {}
+    L, R = frames_ab
+
+    def q_of(t: float) -> np.ndarray:
+        if t not in memo:
+            q, ok = tracker.point_at(pred, t)
+            if not ok and tracker.residual(q) > 1e-9 * tracker.system.scale:
+                raise ValueError("not closed")
+            memo[t] = q
+        return memo[t]
+
+    def slope(t: float) -> float:
+        return tau_slopes(tracker, monitors, q_of(t), rate, {name: frames_ab}, [name])[name][1]
+
+    def tau_at(t: float) -> float:
+        return tau(monitors.matrices(tracker.system, q_of(t))[name], L, R)
+
+    xtol, rtol = 1e-13, 4 * np.finfo(float).eps
+    try:
+        t_m = float(brentq(slope, t_a, t_b, xtol=xtol, rtol=rtol))
+        candidates = [t_m]
+        deficient = numerical_rank(monitors.matrices(tracker.system, q_of(t_m))[name], monitors.tol)[0] < rho
+        if not deficient and tau_at(t_m) < 0:
+            candidates = [float(brentq(tau_at, t_a, t_m, xtol=xtol, rtol=rtol)),
+                          float(brentq(tau_at, t_m, t_b, xtol=xtol, rtol=rtol))]
+    except ValueError:
+        return []
+    out = []
+    for t in candidates:
+        q = q_of(t)
+        M = monitors.matrices(tracker.system, q)[name]
+        if numerical_rank(M, monitors.tol)[0] < rho:
+            out.append(Located(t, q, name, sigma_restricted(M, R), True))
+    return out

@@ -15,7 +15,11 @@ Kinds of events (``ScanEvent.kinds``):
 * ``"type_I"`` -- ``[J; O]`` loses rank (outputs given): the inputs move with the outputs fixed;
 * ``"turning"`` -- the driven joints reach an extremum on ``V`` (fold): the path cannot be followed
   further on this branch, the scan stops there;
-* ``"limit"`` -- a joint leaves its limits (robots with joint limits).
+* ``"limit"`` -- a joint reaches one of its limits (:mod:`pinlocal.limits`; URDF/MJCF or TOML
+  ``limits``), located on the true path; the scan stops there.
+
+A start configuration that is itself singular is an event at ``t = 0``: its ranks are compared
+with those a short step ahead (:func:`_start_state`).
 
 At a bifurcation (the analysis finds more than two half-branches) the scan continues on the one
 forward half-branch whose drive components follow the path; when the driven joints do not decide
@@ -34,7 +38,9 @@ from ..report import analysis_json
 from ..budget import checkpoint
 from ..progress import progress
 from ..errors import ModelError, UnsupportedError
-from .events import Located, Monitors, frames, locate_dip, locate_fold, locate_rank_drop, tau
+from ..limits import LimitHit, limit_crossing, limit_margin, violations
+from .events import (Located, Monitors, frames, locate_dip, locate_fold, locate_rank_drop, locate_touch,
+                     tau, tau_slopes, touch_candidate)
 from ..mechanism import Mechanism
 from .tracking import Drive, PathTracker
 
@@ -192,6 +198,7 @@ class _State:
     frames: dict
     prev_dir: np.ndarray | None = None
     history: list = field(default_factory=list)     # last accepted points: (t, q, {monitor: sigma_rho})
+    slopes: dict = field(default_factory=dict)      # {(t, drive segment): {monitor: (tau, slope)}} at st.t
 
 
 def _sigma_rel(rank_sv: tuple[int, np.ndarray], rho: int) -> float:
@@ -241,21 +248,37 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
     mech.require_closed(q_start)
     q = tracker.approach(np.asarray(q_start, dtype=float))
     system = tracker.system
-    ranks = monitors.ranks(system, q)
-    mats = monitors.matrices(system, q)
-    generic = {k: max(r[0], 0) for k, r in ranks.items()}
-    st = _State(0.0, q, generic, {k: frames(mats[k], generic[k]) for k in mats})
-    st.history = [(0.0, q, {k: _sigma_rel(ranks[k], generic[k]) for k in ranks})]
+    st, ranks, at_start, stuck = _start_state(tracker, monitors, q)
+    generic = st.generic
     T, Q, sJ, sP, res = [0.0], [q], [_sigma_rel(ranks["J"], generic["J"])], \
         [_sigma_rel(ranks["passive"], generic["passive"])], [tracker.residual(q)]
     events: list[ScanEvent] = []
     choices = list(branch)
     stopped = None
     sample_q: dict[int, np.ndarray] = {}     # samples passed while leaving a bifurcation
+    if at_start and stuck:
+        events.append(_make_event(tracker, monitors, st, at_start[0], analyse, tol)[0])
+        stopped = {"t": 0.0, "reason": "turning point at the start: the driven joints are at an extremum on V "
+                                       "there; the path cannot be followed from it"}
+    elif at_start:
+        # the start itself is singular: an event at t = 0 (a bifurcation there decides the branch)
+        decision = _handle_events(tracker, monitors, st, at_start, events, choices, analyse, tol, 1.0)
+        if decision is not None and decision.get("stop"):
+            stopped = {"t": float(decision["t"]), "reason": decision["reason"]}
+        elif decision is not None and decision.get("restart") is not None:
+            tn, qn, d, q_sample = decision["restart"]
+            if q_sample is not None:
+                sample_q[1] = q_sample
+            st.prev_dir, st.history, st.t, st.q = d, [], tn, qn
+            _refresh(monitors, system, st)
     # "drive" is not watched for sign changes: a fold is met by the step control (no step ahead);
     # "passive" is, also when the inputs are driven: a type II crossed without turning (self-motion)
     watch = [k for k in monitors.names if k != "drive"]
-    samples = range(1, drive.samples)
+    limited = bool(mech.limits) or any(getattr(mi, "limits", None) for mi in mech.mimics)
+    if stopped is None and limited and any(_beyond(h) for h in violations(mech, q, 0.0)):
+        hit = next(h for h in violations(mech, q, 0.0) if _beyond(h))
+        stopped = _limit_event(tracker, monitors, st, (0.0, q, hit), events, analyse, tol, at_start=True)
+    samples = range(1, drive.samples) if stopped is None else range(0)
     for i in (progress(samples, desc="scan") if show_progress else samples):
         checkpoint("t", i)
         h = 1.0
@@ -265,6 +288,9 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
                 stopped = _turning(tracker, monitors, st, i, events, analyse, tol)
                 break
             tn, qn, h = out
+            limit = _limit_ahead(tracker, st, tn, qn) if limited else None
+            if limit is not None:
+                tn, qn = limit[0], limit[1]      # the step ends on the limit: events beyond it are not met
             found = [e for e in _check_step(tracker, monitors, st, tn, qn, watch)
                      if all(abs(e.t - ev.t) > 1e-6 for ev in events)]
             if found:
@@ -285,6 +311,9 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
             st.prev_dir = qn - st.q
             st.t, st.q = tn, qn
             _refresh(monitors, system, st)
+            if limit is not None:
+                stopped = _limit_event(tracker, monitors, st, limit, events, analyse, tol)
+                break
         if stopped is not None:
             break
         qi = sample_q.pop(i, st.q)
@@ -299,6 +328,63 @@ def scan_path(mechanism: Mechanism, drive: Drive, q_start: np.ndarray, *, inputs
     return ScanResult(model=mech.name, drive=drive, completed=stopped is None, stopped=stopped,
                       events=tuple(events), trace=trace, inputs=names_in, outputs=tuple(outputs), tol=tol,
                       stats={"steps": tracker.steps_taken, "rejected": tracker.steps_rejected})
+
+
+_PROBE = 1e-3    # path parameter of the point ahead that gives the generic ranks at a singular start
+
+
+def _start_state(tracker, monitors: Monitors, q: np.ndarray) -> tuple[_State, dict, list[Located], bool]:
+    """Generic ranks and frames at the start, and the start itself as an event when it is singular.
+
+    The generic rank of a monitor is the larger of its rank at ``q`` and at a closed point near it:
+    a short step ahead on the path (``t = _PROBE``), or, when no step ahead is possible (``stuck``:
+    a turning point at the start), a point of ``V`` a short way along the tangent space (series
+    ``x(u)`` of the predictor, then corrected).  A start on a singular configuration has a lower
+    rank than its neighbours and is returned as a located event at ``t = 0`` (the monitor ``"drive"``
+    when stuck, a turning point; else the first monitor that dropped).  Returns
+    ``(state, ranks at q, events, stuck)``.
+    """
+    system = tracker.system
+    ranks = monitors.ranks(system, q)
+    mats = monitors.matrices(system, q)
+    generic = {k: max(r[0], 0) for k, r in ranks.items()}
+    fr = {k: frames(mats[k], generic[k]) for k in mats}
+    order = tracker.order        # the probe must not change the step control's state
+    ahead = tracker.advance(q, 0.0, min(_PROBE, tracker.drive.samples - 1.0), _PROBE, None)
+    tracker.order = order
+    q1 = ahead[1] if ahead is not None else _near_on_V(tracker, q)
+    found: dict[str, Located] = {}
+    if q1 is not None:
+        ranks1 = monitors.ranks(system, q1)
+        mats1 = monitors.matrices(system, q1)
+        for k, (r1, _) in ranks1.items():
+            if r1 > generic[k]:
+                generic[k] = r1
+                fr[k] = frames(mats1[k], r1)
+                found[k] = Located(0.0, q.copy(), k, _sigma_rel(ranks[k], r1), True)
+    st = _State(0.0, q, generic, fr)
+    st.history = [(0.0, q, {k: _sigma_rel(ranks[k], generic[k]) for k in ranks})]
+    stuck = ahead is None
+    if stuck and "drive" in found:
+        return st, ranks, [found["drive"]], True
+    return st, ranks, [e for k, e in found.items() if k != "drive"][:1], stuck
+
+
+def _near_on_V(tracker, q: np.ndarray, size: float = 1e-3) -> np.ndarray | None:
+    """A closed configuration near ``q`` off the path: ``q + x(u)`` (series of the predictor) corrected.
+
+    ``u`` has length ``size`` in a fixed direction of the tangent parameters (not along a coordinate,
+    so that it is generic for the monitors); ``None`` when the correction fails.
+    """
+    pred = tracker.predictor(q)
+    d = pred.kernel.shape[1]
+    if d == 0:
+        return None
+    u = np.cos(np.arange(1, d + 1) * 0.7)
+    x = pred.x(size * u / np.linalg.norm(u))
+    D = list(tracker.drive.joints)
+    q1, ok = tracker.close_at(q + x, (q + x)[D])
+    return q1 if ok else None
 
 
 def _refresh(monitors: Monitors, system, st: _State) -> None:
@@ -325,6 +411,7 @@ def _check_step(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarr
         loc = locate_rank_drop(tracker, monitors, k, pred, st.t, tn, L, R)
         if loc is not None:
             found.append(loc)
+    found += _check_touches(tracker, monitors, st, tn, qn, watch, found)
     found += _check_dips(tracker, monitors, st, tn, qn, watch, found)
     # one event per configuration: merge monitors that located the same point
     found.sort(key=lambda e: e.t)
@@ -334,6 +421,34 @@ def _check_step(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarr
             continue
         merged.append(e)
     return merged
+
+
+def _check_touches(tracker, monitors: Monitors, st: _State, tn: float, qn: np.ndarray, watch, found
+                   ) -> list[Located]:
+    """Minima of the test functions inside the step ``[st.t, tn]`` that may touch zero: :func:`locate_touch`.
+
+    ``tau`` and its slope at both ends (frames of the step's start, the step's drive segment; the
+    start's values cached while the frames and segment are the same); :func:`touch_candidate`
+    decides from them whether to search.
+    """
+    rate = tracker.drive.rate(tn)
+    key = (st.t, int(np.ceil(tn) - 1))
+    names = [k for k in watch if st.generic[k] > 0 and k not in {e.monitor for e in found}]
+    if not names:
+        return []
+    start = st.slopes.get(key)
+    if start is None or set(start) != set(names):
+        start = tau_slopes(tracker, monitors, st.q, rate, st.frames, names)
+    st.slopes = {key: start}
+    end = tau_slopes(tracker, monitors, qn, rate, st.frames, names, extrapolate=False)
+    out, pred = [], None
+    for k in names:
+        (f_a, df_a), (f_b, df_b) = start[k], end[k]
+        if any(st.t <= e.t <= tn for e in found) or not touch_candidate(f_a, df_a, f_b, df_b, tn - st.t):
+            continue
+        pred = pred or tracker.predictor(st.q)
+        out += locate_touch(tracker, monitors, k, pred, st.t, tn, st.frames[k], st.generic[k], rate)
+    return out
 
 
 _DIP_RATIO = 0.5     # a sampled minimum below this share of a neighbour is searched for a touching zero ...
@@ -459,6 +574,61 @@ def _leave_along(tracker, branch, loc: Located, t_next: float):
                 continue
         return t1, q1, tang, q_sample
     return None
+
+
+def _beyond(hit: LimitHit) -> bool:
+    return hit.value < hit.lower if hit.side == "lower" else hit.value > hit.upper
+
+
+def _limit_ahead(tracker, st: _State, tn: float, qn: np.ndarray) -> tuple[float, np.ndarray, LimitHit] | None:
+    """The first joint limit reached on the accepted step ``[st.t, tn]``, located on the true path.
+
+    :func:`pinlocal.limits.limit_crossing` brackets it (joint values interpolated), then the zero of
+    :func:`pinlocal.limits.limit_margin` along ``q(t)`` (series predictor at ``st.q`` and corrector)
+    is found by Brent's method to ``1e-12`` in ``t``.  A joint that sat on its limit at ``st.q`` and
+    is beyond it at ``qn`` gives ``t = st.t``.  Returns ``(t, q, hit)`` or ``None``.
+    """
+    from scipy.optimize import brentq
+    mech = tracker.mechanism
+    crossing = limit_crossing(mech, st.q, qn)
+    if crossing is None:
+        beyond = [h for h in violations(mech, qn, 0.0) if _beyond(h)]
+        return (st.t, st.q.copy(), beyond[0]) if beyond else None
+    hit = crossing[1]
+    pred = tracker.predictor(st.q)
+    memo: dict[float, np.ndarray] = {st.t: st.q, tn: qn}
+
+    def g(t: float) -> float:
+        if t not in memo:
+            memo[t] = tracker.point_at(pred, t)[0]
+        return limit_margin(mech, memo[t], hit)
+
+    if g(st.t) <= 0:
+        return st.t, st.q.copy(), hit
+    if g(tn) > 0:       # the interpolated joint values crossed, the path did not (curved): none on this step
+        return None
+    t = float(brentq(g, st.t, tn, xtol=1e-12, rtol=4 * np.finfo(float).eps))
+    q, ok = tracker.point_at(pred, t)
+    return (t, q, hit) if ok else (t, memo.get(t, q), hit)
+
+
+def _limit_event(tracker, monitors, st, limit, events, analyse, tol, at_start: bool = False) -> dict:
+    """Record the joint limit reached at ``limit = (t, q, hit)`` as an event of kind ``limit``; stop there."""
+    t, q, hit = limit
+    mech = tracker.mechanism
+    rk = monitors.ranks(tracker.system, q)
+    sigma = _sigma_rel(rk["J"], st.generic["J"])
+    loc = Located(float(t), np.asarray(q, dtype=float), "limit", sigma, True)
+    names = mech.joint_names
+    a, doc = (_analyse(mech, loc.q, tol, 0.0, [names[j] for j in monitors.inputs], monitors.outputs)
+              if analyse else (None, None))
+    kinds = tuple(k for k in event_kinds(loc, rk, st.generic, a) if k in ("constraint", "cspace", "type_I",
+                                                                              "type_II")) + ("limit",)
+    events.append(ScanEvent(t=float(t), drive=tracker.drive.at(t), configuration=loc.q.copy(), kinds=kinds,
+                            monitor="limit", sigma=float(sigma), analysis=doc))
+    where = "the start configuration is beyond" if at_start else "reaches"
+    return {"t": float(t), "reason": f"joint limit: joint '{hit.joint}' {where} its {hit.side} limit "
+                                     f"{hit.lower if hit.side == 'lower' else hit.upper:.10g}; the scan stops there"}
 
 
 def _turning(tracker, monitors, st, i, events, analyse, tol) -> dict:
