@@ -14,12 +14,27 @@ Procedure (sound; ``None`` when it cannot decide):
    variable whose real roots contain the projections of all real points: an eliminant without
    real roots -> no real point in that chart (Sturm count).  A chart where every eliminant has a
    real root, or of positive dimension: ``None``.
+
+:func:`real_projective_zeros` finds the real common zeros themselves (the tangent directions of the
+curves of ``V``, :func:`pinlocal.local.germ_numeric.curves_through`) when they are finitely many and
+simple, chart by chart: the lex Groebner basis (grevlex basis, then FGLM) of a zero-dimensional radical
+chart ideal in *shape position*, ``{x_1 - p_1(v), ..., x_k - p_k(v), e(v)}`` with ``e`` squarefree (one order of the
+variables per choice of ``v``), is a rational univariate representation: the real points are
+``(p_1(r), ..., p_k(r), r)`` for the real roots ``r`` of ``e`` (isolated exactly, refined to 30 digits),
+all simple, so the lowest forms' Jacobian has full rank there (non-degenerate tangent directions).
+The search is complete, unlike the numerical multi-start of :mod:`.germ_numeric`.
+
+Cost: for ``m`` forms of degree ``<= p`` in ``d`` variables with finitely many projective zeros, the
+number of complex zeros is at most ``p^(d-1)`` (Bezout); a lex basis of a zero-dimensional ideal with
+``D`` solutions costs ``O(d D^3)`` field operations after a degree-ordered basis (FGLM), itself
+``p^O(d)``, and the real roots of the eliminant of degree ``D`` are isolated in time polynomial in ``D``
+and its bit size: single exponential in ``d`` (a positive-dimensional zero set is not handled here).
 """
 from __future__ import annotations
 
 from typing import Sequence
 
-__all__ = ["no_common_real_zero", "exact_isolated"]
+__all__ = ["no_common_real_zero", "exact_isolated", "real_projective_zeros"]
 
 
 def _expr(form: dict, xs) -> object:
@@ -102,3 +117,81 @@ def exact_isolated(eqs: Sequence[dict], d: int, order: int, m_min: int):
             seq = [(k, d) for k in range(1, m_min)] + [(k, None) for k in range(m_min, i)] + [(i, 0)]
             return Germ(0, [], "isolated", order, m_min, [], i, 0, d, sequence=seq)
     return None
+
+
+def _shape_points(chart: list, rest: Sequence) -> list | None:
+    """Real points of a zero-dimensional chart ideal from a shape-position lex basis (module docstring), or
+    ``None`` when no variable order gives one (not radical, or not in shape position)."""
+    import sympy as sp
+    for v in reversed(rest):
+        order = [x for x in rest if x != v] + [v]
+        Gd = sp.groebner(chart, *order, order="grevlex")
+        if Gd.exprs == [1]:
+            return []
+        if not Gd.is_zero_dimensional:
+            return None
+        Gc = Gd.fglm("lex")                        # degree order first, then FGLM: far cheaper than lex directly
+        if len(Gc.exprs) != len(rest):
+            continue
+        *lin, e = Gc.exprs
+        if e.free_symbols - {v}:
+            continue
+        param = {}
+        for x, p in zip(order[:-1], lin):
+            P = sp.Poly(p, x)
+            if P.degree() != 1 or not P.LC().is_number or (p.free_symbols - {x, v}):
+                break
+            param[x] = sp.expand(x - p / P.LC())
+        else:
+            E = sp.Poly(e, v)
+            if sp.degree(sp.gcd(E, E.diff(v))) > 0:
+                continue                            # a multiple root: a degenerate zero
+            pts = []
+            for r in E.real_roots():
+                rv = sp.N(r, 30)
+                pts.append([sp.N(param[x].subs(v, rv), 30) if x in param else rv for x in rest])
+            return pts
+    return None
+
+
+def real_projective_zeros(forms: Sequence[dict], d: int) -> list | None:
+    """Every real common zero but 0 of exact homogeneous ``forms``, one unit vector (floats, shape ``(d,)``)
+    per line, when they are finitely many and simple (module docstring); ``None`` otherwise.
+
+    Examples
+    --------
+    >>> import flint
+    >>> q = lambda **t: {tuple(int(c) for c in k[1:]): flint.fmpq(v) for k, v in t.items()}
+    >>> zs = real_projective_zeros([q(e110=1, e002=-1), q(e101=1, e020=-1)], 3)    # xy = z^2, xz = y^2
+    >>> sorted(tuple(round(float(c), 6) for c in z) for z in zs)
+    [(0.57735, 0.57735, 0.57735), (1.0, 0.0, 0.0)]
+    """
+    import numpy as np
+    import sympy as sp
+    xs = sp.symbols(f"u1:{d + 1}")
+    polys = [p for p in (sp.expand(_expr(f, xs)) for f in forms) if p != 0]
+    if not polys:
+        return None
+    out = []
+    for i in range(d):
+        sub = {xs[k]: 0 for k in range(i)}
+        sub[xs[i]] = 1
+        rest = xs[i + 1:]
+        chart = [p for p in (sp.expand(q.subs(sub)) for q in polys) if p != 0]
+        if any(p.is_number for p in chart):
+            continue                                   # a non-zero constant: no point in this chart
+        if not chart:
+            if rest:
+                return None                            # the forms vanish on the whole chart
+            out.append([sp.Integer(1)])
+            continue
+        pts = _shape_points(chart, rest)
+        if pts is None:
+            return None
+        out.extend([sp.Integer(1)] + p for p in pts)
+    vecs = []
+    for i, p in zip([d - len(p) for p in out], out):
+        v = np.zeros(d)
+        v[i:] = [float(c) for c in p]
+        vecs.append(v / np.linalg.norm(v))
+    return vecs

@@ -16,8 +16,8 @@ from ..linalg import numerical_rank, pivots as _pivots, rref_pivots as _rref_piv
 from ..rings import (FSeriesRing, QSeriesRing, compose_terms, export, float_coeff_matrix, is_zero,
                      linear_combination, poly_dict, to_fmpq)
 from ..tolerances import Tolerances
-from .exact_real import exact_isolated
-from .germ_numeric import _germ_high
+from .exact_real import exact_isolated, real_projective_zeros
+from .germ_numeric import _germ_high, curves_through
 from .germ_types import ConeLine, Germ, HalfBranch, _series_mul
 from .puiseux import _germ2
 from .splitting import SplitGerm, obstruction_note, split_germ
@@ -126,6 +126,10 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) ->
         iso = exact_isolated(eqs, d, order, m_min)
         if iso is not None:
             return iso
+        lows = [{m: c for m, c in e.items() if sum(m) == min(sum(k) for k in e)} for e in eqs]
+        zeros = real_projective_zeros(lows, d)
+        if zeros is not None:      # every real tangent direction, exactly: the curves through them
+            return curves_through(eqs, zeros, d, order, m_min, tols)
     try:
         return _germ_high(eqs, d, order, m_min, tols)
     except UnsupportedError as exc:

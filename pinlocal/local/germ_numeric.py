@@ -105,11 +105,7 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
     available order.  A degenerate zero raises UnsupportedError.
     """
     from scipy.optimize import least_squares
-    low = []
-    for e in eqs:
-        mj = min(sum(mm) for mm in e)
-        f = {mm: c for mm, c in e.items() if sum(mm) == mj}
-        low.append((mj, _form_evaluator(f, d), _form_gradient(f, d)))
+    low = lowest_forms(eqs, d)
 
     def res(x):
         a = x / np.linalg.norm(x)
@@ -155,6 +151,28 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
                                    "direction that is not a common zero; not decided")
         if not any(min(np.linalg.norm(a - z), np.linalg.norm(a + z)) < 1e-6 for z in zeros):
             zeros.append(a)
+    return curves_through(eqs, zeros, d, order, m_min, tols)
+
+
+def lowest_forms(eqs: list[dict], d: int) -> list:
+    """``(m_j, evaluator, gradient)`` of the lowest-order form of every equation (scaled to unit coefficient)."""
+    low = []
+    for e in eqs:
+        mj = min(sum(mm) for mm in e)
+        f = {mm: c for mm, c in e.items() if sum(mm) == mj}
+        low.append((mj, _form_evaluator(f, d), _form_gradient(f, d)))
+    return low
+
+
+def curves_through(eqs: list[dict], zeros: list, d: int, order: int, m_min: int, tols: Tolerances) -> Germ:
+    """The germ made of one smooth curve tangent to each non-degenerate common zero ``a`` of the lowest forms.
+
+    ``zeros``: unit vectors (one per line ``+-a``), every real common zero of the lowest forms (the
+    caller's claim: a numerical search in :func:`_germ_high_curves`, an exact elimination in
+    :mod:`.exact_real`).  Blow-up ``u = t (a + T w)`` and the implicit function theorem (docstring of
+    :func:`_germ_high_curves`); a degenerate zero raises UnsupportedError.
+    """
+    low = lowest_forms(eqs, d)
     ms = [mj for mj, _, _ in low]
     m_max = max(ms)
     halves: list[HalfBranch] = []
