@@ -27,7 +27,7 @@ from .io import load
 from .mechanism import Joint, Loop, Mechanism
 from .assembly import assemble
 from .io.pinocchio import from_pinocchio
-from .analysis import Analysis, Branch
+from .analysis import Analysis, Branch, Singularity
 from .actuation import Actuation, analyze
 from .minors import minor_differentials
 from .scan import ScanResult, scan
@@ -35,7 +35,7 @@ from .scan import ScanResult, scan
 __version__ = "0.1.0"
 
 __all__ = ["load", "expand", "evaluate", "Expansion", "Mechanism", "Joint", "Loop", "assemble", "from_pinocchio",
-           "analyze", "Analysis", "Branch", "Actuation", "minor_differentials", "scan", "ScanResult",
+           "analyze", "Analysis", "Branch", "Singularity", "Actuation", "minor_differentials", "scan", "ScanResult",
            "model_path", "PinlocalError", "ModelError", "NotClosedError", "UnsupportedError"]
 
 _MODELS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "models")

@@ -41,6 +41,7 @@ from .errors import UnsupportedError
 from .conditioning import Conditioning, conditioning
 from .expansion import expand, poly_to_sympy
 from .local import Germ, HalfBranch, Reduction, germ, reduce
+from .local.germ_types import GermType
 from .local.splitting import SplitGerm, _type_of, germ_components
 from .maxrank import _screws_exact, max_rank, max_rank_exact, max_rank_float, screw_algebra_bound
 from .linalg import numerical_rank
@@ -52,7 +53,7 @@ from .tolerances import Tolerances
 from .units import Units, dimensionless
 from .validate import free_joints, one_line
 
-__all__ = ["Branch", "Analysis", "analyze", "max_rank", "screw_algebra_bound", "LocalSystem", "approximation"]
+__all__ = ["Branch", "Singularity", "Analysis", "analyze", "max_rank", "screw_algebra_bound", "LocalSystem", "approximation"]
 
 _SCHEDULE_2D = (4, 5, 6, 8, 12, 16)
 _SCHEDULE_HIGH = (3, 5, 6)     # d >= 3: stop at 3 when the bifurcation equations vanish (regular)
@@ -106,6 +107,30 @@ class Branch:
 
 
 @dataclass(frozen=True)
+class Singularity:
+    """The seed's three singularity notions at ``q0`` (section 2), the ``singularity`` object of SPEC 5.2.
+
+    Attributes
+    ----------
+    constraint : bool
+        ``rank J(q0) < d_max`` (a constraint singularity).
+    kinematic : bool or None
+        The differential DOF ``n - rank J`` is not constant on ``V`` near ``q0``; ``None`` when
+        undecided (rank strata not computed, or ``V`` and ``L_{r+1}`` of the same dimension).
+    cspace : bool
+        ``V`` is not a smooth manifold at ``q0`` (a c-space singularity).
+    """
+
+    constraint: bool
+    kinematic: bool | None
+    cspace: bool
+
+    def as_dict(self) -> dict[str, bool | None]:
+        """``{"constraint", "kinematic", "cspace"}`` in this order (the JSON object)."""
+        return {"constraint": self.constraint, "kinematic": self.kinematic, "cspace": self.cspace}
+
+
+@dataclass(frozen=True)
 class Analysis:
     """Result of :func:`analyze` (the fields of SPEC 5.2 and the objects behind them)."""
 
@@ -122,8 +147,8 @@ class Analysis:
     approximation_order: int
     cone: TangentCone
     branches: list
-    type: str
-    singularity: dict
+    type: GermType
+    singularity: Singularity
     rank_strata: list
     strata: Any
     reduction: Reduction
@@ -189,12 +214,12 @@ def _confirm_smooth(mech: Mechanism, red: Reduction, tols: Tolerances, direction
 def _regular_germ(d: int) -> Germ:
     """``V`` smooth of dimension ``d`` at ``q0`` in the kernel coordinates (``d = 0``: isolated)."""
     if d == 0:
-        return Germ(0, [], "isolated", 1, None, [], 1, 0, 0)
+        return Germ.isolated(0, 1)
     hb = []
     if d == 1:
         hb = [HalfBranch(np.array([1.0]), True, 1, np.array([[0.0, 1.0]])),
               HalfBranch(np.array([-1.0]), True, 1, np.array([[0.0, -1.0]]))]
-    return Germ(d, hb, "regular", 1, None, [], 1, d, d)
+    return Germ.regular(d, 1, half_branches=hb)
 
 
 def _confirm_pieces(mech: Mechanism, red: Reduction, gm: SplitGerm, tols: Tolerances, s: float = 1e-3) -> bool:
@@ -396,7 +421,7 @@ def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int |
                     rank=red.rank, max_rank=d_max, screw_algebra_bound=bound, differential_dof=red.d,
                     local_dof=gm.local_dimension, approximation_order=red.order, cone=cone,
                     branches=branches, type=gm.type,
-                    singularity={"constraint": bool(constraint), "kinematic": kinematic, "cspace": bool(cspace)},
+                    singularity=Singularity(constraint=bool(constraint), kinematic=kinematic, cspace=bool(cspace)),
                     rank_strata=strata, strata=sr, reduction=red, germ=gm, confirmed=confirmed,
                     notes=notes, configuration=configuration, components=germ_components(gm),
                     conditioning=cond, certified=certified, units=units, tolerances=tols)
@@ -437,7 +462,7 @@ def _product_analysis(original: Mechanism, q: Sequence[float] | None, order: int
     seq, top = product_sequence([a.cone.sequence for _, a in subs], nf)
     cone = TangentCone(max(a.cone.order for _, a in subs), sum(a.cone.dimension for _, a in subs) + nf,
                        [], [], seq, all(a.cone.full for _, a in subs))
-    kins = [a.singularity["kinematic"] for _, a in subs]
+    kins = [a.singularity.kinematic for _, a in subs]
     kinematic = True if any(k is True for k in kins) else (False if all(k is False for k in kins) else None)
     strata = []
     if with_strata and all(a.rank_strata or a.rank == a.max_rank for _, a in subs):
@@ -448,8 +473,10 @@ def _product_analysis(original: Mechanism, q: Sequence[float] | None, order: int
                 strata = []
                 break
             strata.append((k, dim))
-    gm = SplitGerm(dof, [], typ, max(a.approximation_order for _, a in subs), None, [], cone.order,
-                   cone.dimension, first.d, sequence=seq, components=tuple(comps), method="product")
+    gm = SplitGerm(local_dimension=dof, half_branches=[], type=typ,
+                   order=max(a.approximation_order for _, a in subs), min_order=None, cone_lines=[],
+                   cone_order=cone.order, cone_dimension=cone.dimension, d=first.d, sequence=seq,
+                   components=tuple(comps), method="product")
     confs = [a.confirmed for _, a in subs]
     confirmed = False if any(c is False for c in confs) else (True if any(c for c in confs) else None)
     configuration = units.to_model(first.mechanism.configuration(first.q))
@@ -458,8 +485,8 @@ def _product_analysis(original: Mechanism, q: Sequence[float] | None, order: int
                     rank=rank, max_rank=d_max, screw_algebra_bound=bound, differential_dof=original.n - rank,
                     local_dof=dof, approximation_order=max(a.approximation_order for _, a in subs), cone=cone,
                     branches=branches, type=typ,
-                    singularity={"constraint": rank < d_max, "kinematic": kinematic,
-                                 "cspace": typ not in ("regular", "isolated")},
+                    singularity=Singularity(constraint=rank < d_max, kinematic=kinematic,
+                                            cspace=typ not in ("regular", "isolated")),
                     rank_strata=strata, strata=None, reduction=first, germ=gm, confirmed=confirmed,
                     notes=notes, configuration=configuration, components=comps, conditioning=cond,
                     certified=all(a.certified for _, a in subs), units=units, tolerances=tols)

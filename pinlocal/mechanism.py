@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field, replace
-from typing import Mapping, Sequence
+from typing import Literal, Mapping, Sequence, get_args
 
 import numpy as np
 import sympy as sp
@@ -25,9 +25,11 @@ from .errors import ModelError, NotClosedError
 from .expr import is_exact
 from .screws import Ad, exp_factors, exp_screws
 
-__all__ = ["Joint", "Mimic", "Loop", "Mechanism", "fundamental_cycles", "JOINT_TYPES"]
+__all__ = ["Joint", "Mimic", "Loop", "Mechanism", "fundamental_cycles", "JOINT_TYPES", "JointType"]
 
-JOINT_TYPES = ("revolute", "prismatic", "helical")
+JointType = Literal["revolute", "prismatic", "helical"]
+"""The lower pairs of a joint variable (``Joint.type``, ``Mimic.type``)."""
+JOINT_TYPES: tuple[str, ...] = get_args(JointType)
 
 
 @dataclass(frozen=True)
@@ -46,7 +48,7 @@ class Joint:
     """
 
     name: str
-    type: str
+    type: JointType
     screw: tuple
     bodies: tuple[str, str] | None = None
 
@@ -81,7 +83,7 @@ class Mimic:
     """
 
     name: str
-    type: str
+    type: JointType
     screw: tuple
     leader: int
     multiplier: object = 1

@@ -45,13 +45,13 @@ def test_known_linkages(name):
     rank, dmax, ldof, typ, cdim, constraint, cspace = CASES[name]
     assert (a.rank, a.max_rank, a.local_dof, a.type, a.cone.dimension) == (rank, dmax, ldof, typ, cdim)
     assert a.differential_dof == a.mechanism.n - rank
-    assert a.singularity["constraint"] is constraint and a.singularity["cspace"] is cspace
+    assert a.singularity.constraint is constraint and a.singularity.cspace is cspace
     assert a.max_rank <= a.screw_algebra_bound
     if typ == "regular":
         assert a.confirmed is True                      # Newton projection onto the true V
         if a.strata is not None and a.local_dof == a.differential_dof:
             # V smooth of dimension n - r: T_q V ⊂ ker J(q) forces rank J(q) <= r, so the rank is constant
-            assert a.singularity["kinematic"] is False
+            assert a.singularity.kinematic is False
     if ldof == 1:
         assert len(a.branches) == 2 * (2 if typ == "bifurcation" else 1)
     else:
@@ -62,7 +62,7 @@ def test_flat_triangle_is_second_order_rigid():
     # description: the quadratic terms rule out the infinitesimal motion: K^1 = ker J (1-dim), K^2 = {0}
     a = analyze(_load("flat_triangle"))
     assert a.cone.sequence == [(1, 1), (2, 0)]
-    assert a.singularity["kinematic"] is False           # V = {q0} near q0
+    assert a.singularity.kinematic is False           # V = {q0} near q0
 
 
 def test_parallelogram_branches_on_true_V():
@@ -110,7 +110,7 @@ def _as_dict(m, screws=None, perm=None, loops=None):
 
 def _signature(a):
     return (a.rank, a.max_rank, a.local_dof, a.type, a.cone.order, a.cone.dimension,
-            tuple(sorted(a.singularity.items())), len(a.branches))
+            tuple(sorted(a.singularity.as_dict().items())), len(a.branches))
 
 
 def _rays(a, perm=None):

@@ -16,7 +16,7 @@ import pytest
 import sympy as sp
 
 import pinlocal
-from pinlocal.analysis import analyze, approximation
+from pinlocal.analysis import Singularity, analyze, approximation
 from pinlocal.report import analysis_json, analysis_text
 from pinlocal.motions import LoopClosure, correct
 
@@ -71,7 +71,7 @@ def test_four_bar_tangent_cone_is_the_seeds(four_bar):
 def test_four_bar_branches_and_flags(four_bar):
     a = four_bar
     assert a.type == "bifurcation"
-    assert a.singularity == {"constraint": True, "kinematic": True, "cspace": True}
+    assert a.singularity == Singularity(constraint=True, kinematic=True, cspace=True)
     rays = sorted(tuple(np.round(b.tangent, 9)) for b in a.branches)
     s2, h = 1 / np.sqrt(2), 0.5
     want = sorted(tuple(np.round(v, 9)) for v in
@@ -117,7 +117,7 @@ def test_double_watt_cone_type_flags(double_watt):
     assert a.cone.dimension == 0 and a.cone.lines == []           # C^K V = {0}
     assert a.cone.order == 3                                       # third-order rigid (SPEC 6)
     assert a.type == "cusp"
-    assert a.singularity == {"constraint": True, "kinematic": True, "cspace": True}
+    assert a.singularity == Singularity(constraint=True, kinematic=True, cspace=True)
 
 
 def test_double_watt_two_half_branches_same_ray(double_watt):

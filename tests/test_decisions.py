@@ -78,7 +78,7 @@ def _scaled(m, lam, floating=True):
 def _answer(a):
     return (a.rank, a.max_rank, a.differential_dof, a.local_dof, a.type, a.cone.dimension,
             tuple(sorted((c["dimension"], c["smooth"]) for c in a.components)),
-            tuple(sorted(a.singularity.items())), tuple(a.rank_strata), len(a.branches))
+            tuple(sorted(a.singularity.as_dict().items())), tuple(a.rank_strata), len(a.branches))
 
 
 # ------------------------------------------------------------------ item 4: units
@@ -135,7 +135,7 @@ def test_dmax_of_a_199_digit_screw_is_exact(tmp_path):
     m = pinlocal.load(str(f))
     assert m.exact and max_rank(m) == screw_algebra_bound(m) == 3      # planar: generic rank 3
     a = analyze(m)
-    assert (a.rank, a.max_rank, a.type) == (2, 3, "isolated") and a.singularity["constraint"] is True
+    assert (a.rank, a.max_rank, a.type) == (2, 3, "isolated") and a.singularity.constraint is True
 
 
 @pytest.mark.parametrize("name", ["four_bar", "double_watt", "flat_triangle", "bennett"])

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import pinlocal
-from pinlocal.analysis import analyze
+from pinlocal.analysis import Singularity, analyze
 from pinlocal.report import analysis_json
 from pinlocal.errors import UnsupportedError
 from pinlocal.local import germ, reduce
@@ -232,7 +232,7 @@ def test_delta_with_a_flat_parallelogram_is_two_crossing_sheets():
     a = analyze(m, q=q)
     assert (a.rank, a.max_rank, a.differential_dof, a.local_dof, a.type) == (8, 9, 6, 5, "bifurcation")
     assert _pieces(a) == [(5, True), (5, True)] and a.certified and a.confirmed
-    assert a.singularity == {"constraint": True, "kinematic": True, "cspace": True}
+    assert a.singularity == Singularity(constraint=True, kinematic=True, cspace=True)
     assert a.cone.dimension == 5
     assert a.rank_strata == [(9, 4)]          # the parallelogram flat: one condition on either sheet
     doc = analysis_json(a)

@@ -187,4 +187,4 @@ def test_cusp_linkage_with_a_doubled_joint_is_cusp_times_a_line(tmp_path):
     f.write_text(text)
     a = analyze(pinlocal.load(str(f)), with_strata=False)
     assert (a.rank, a.max_rank, a.local_dof, a.type) == (8, 9, 2, "singular")
-    assert a.components == [{"dimension": 2, "smooth": False}] and a.singularity["cspace"] is True
+    assert a.components == [{"dimension": 2, "smooth": False}] and a.singularity.cspace is True

@@ -200,9 +200,9 @@ def test_kinematic_singularity_at_a_regular_point_double_parallelogram():
     assert (s.rank, s.max_rank) == (4, 6)
     assert s.strata == [(5, 0), (6, 1)]      # rank 4 only at q0, rank < 6 on all of V
     assert s.kinematic is True
-    from pinlocal.analysis import analyze
+    from pinlocal.analysis import Singularity, analyze
     a = analyze(m)
-    assert a.type == "regular" and a.singularity == {"constraint": True, "kinematic": True, "cspace": False}
+    assert a.type == "regular" and a.singularity == Singularity(constraint=True, kinematic=True, cspace=False)
     # the parallelogram motion in joint space is linear in theta (relative angles +-theta)
     t = np.array(a.branches[0].tangent)
     v = t / np.max(np.abs(t))

@@ -115,7 +115,7 @@ def exact_isolated(eqs: Sequence[dict], d: int, order: int, m_min: int):
     for i in sorted({mj for mj, _ in forms}):
         if no_common_real_zero([f for mj, f in forms if mj <= i], d) is True:
             seq = [(k, d) for k in range(1, m_min)] + [(k, None) for k in range(m_min, i)] + [(i, 0)]
-            return Germ(0, [], "isolated", order, m_min, [], i, 0, d, sequence=seq)
+            return Germ.isolated(d, order, min_order=m_min, cone_order=i, sequence=seq)
     return None
 
 

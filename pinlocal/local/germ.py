@@ -198,8 +198,9 @@ def _eliminate(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerance
         lines.append(ConeLine(v / np.linalg.norm(v), None, ln.contact))
     if isinstance(inner, SplitGerm):
         return _split_through(inner, C, E, hbs, lines, order, d)
-    return Germ(inner.local_dimension, hbs, inner.type, order, inner.min_order, lines,
-                inner.cone_order, inner.cone_dimension, d)
+    return Germ(local_dimension=inner.local_dimension, half_branches=hbs, type=inner.type, order=order,
+                min_order=inner.min_order, cone_lines=lines, cone_order=inner.cone_order,
+                cone_dimension=inner.cone_dimension, d=d)
 
 
 def _split_through(inner: SplitGerm, C: np.ndarray, E: np.ndarray, hbs: list, lines: list, order: int,
@@ -211,8 +212,9 @@ def _split_through(inner: SplitGerm, C: np.ndarray, E: np.ndarray, hbs: list, li
             mon = np.prod(v[None, :] ** E, axis=1)
             out.append(C @ mon)
         return out
-    return SplitGerm(inner.local_dimension, hbs, inner.type, order, inner.min_order, lines,
-                     inner.cone_order, inner.cone_dimension, d, sequence=inner.sequence,
+    return SplitGerm(local_dimension=inner.local_dimension, half_branches=hbs, type=inner.type, order=order,
+                     min_order=inner.min_order, cone_lines=lines, cone_order=inner.cone_order,
+                     cone_dimension=inner.cone_dimension, d=d, sequence=inner.sequence,
                      components=inner.components, method=inner.method, sampler=sampler, notes=inner.notes)
 
 

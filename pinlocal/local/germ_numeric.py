@@ -43,7 +43,7 @@ def _germ_high(eqs: list[dict], d: int, order: int, m_min: int, tols: Tolerances
         active = [(f, g) for mj, f, g in forms if mj <= i]
         if sphere_minimum(active, d, starts) > tols.isolated:
             seq = [(k, d) for k in range(1, m_min)] + [(k, None) for k in range(m_min, i)] + [(i, 0)]
-            return Germ(0, [], "isolated", order, m_min, [], i, 0, d, sequence=seq)
+            return Germ.isolated(d, order, min_order=m_min, cone_order=i, sequence=seq)
     return _germ_high_curves(eqs, forms, d, order, m_min, tols)
 
 
@@ -214,7 +214,8 @@ def curves_through(eqs: list[dict], zeros: list, d: int, order: int, m_min: int,
             for k in range(m_max, cone_order + 1)]
     nb = len(halves) // 2
     typ = "isolated" if nb == 0 else ("regular" if nb == 1 else "bifurcation")
-    return Germ(1 if nb else 0, halves, typ, order, m_min, lines, cone_order, 1 if nb else 0, d, sequence=seq)
+    return Germ(local_dimension=1 if nb else 0, half_branches=halves, type=typ, order=order, min_order=m_min,
+                cone_lines=lines, cone_order=cone_order, cone_dimension=1 if nb else 0, d=d, sequence=seq)
 
 
 def _form_scale(e: dict, m: int) -> float:

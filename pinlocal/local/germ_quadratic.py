@@ -72,14 +72,16 @@ def morse(e: dict, d: int, order: int, exact: bool, tols: Tolerances) -> SplitGe
         return None
     pos, neg = int(np.sum(w > 0)), int(np.sum(w < 0))
     if pos == 0 or neg == 0:
-        return SplitGerm(0, [], "isolated", order, 2, [], 2, 0, d, sequence=[(1, d), (2, 0)],
+        return SplitGerm(local_dimension=0, half_branches=[], type="isolated", order=order, min_order=2,
+                         cone_lines=[], cone_order=2, cone_dimension=0, d=d, sequence=[(1, d), (2, 0)],
                          components=({"dimension": 0, "smooth": True},), method="morse")
     return _hypersurface_piece(d, order, d - 1, [(1, d), (2, d - 1)])
 
 
 def _hypersurface_piece(d: int, order: int, cone_dim: int, seq: list, notes: tuple = ()) -> SplitGerm:
     """One irreducible non-smooth piece of dimension ``d - 1`` (module docstring, fact 1)."""
-    return SplitGerm(d - 1, [], "singular", order, 2, [], seq[-1][0], cone_dim, d, sequence=seq,
+    return SplitGerm(local_dimension=d - 1, half_branches=[], type="singular", order=order, min_order=2,
+                     cone_lines=[], cone_order=seq[-1][0], cone_dimension=cone_dim, d=d, sequence=seq,
                      components=({"dimension": d - 1, "smooth": False},), method="morse", notes=notes)
 
 
@@ -201,7 +203,8 @@ def _smooth_graph(d: int, order: int, k: int, T, phi: list) -> SplitGerm:
         sgn = (-1.0) ** np.arange(order + 1)
         t = co[:, 1] / np.linalg.norm(co[:, 1])
         halves = [HalfBranch(t, True, 1, co), HalfBranch(-t, True, 1, co * sgn)]
-    return SplitGerm(dz, halves, "regular", order, 2, [], 1, dz, d, sequence=[(1, d), (2, dz)],
+    return SplitGerm(local_dimension=dz, half_branches=halves, type="regular", order=order, min_order=2,
+                     cone_lines=[], cone_order=1, cone_dimension=dz, d=d, sequence=[(1, d), (2, dz)],
                      components=({"dimension": dz, "smooth": True},), method="sheets", sampler=sampler)
 
 
@@ -238,7 +241,8 @@ def splitting_lemma(e: dict, d: int, order: int, exact: bool, tols: Tolerances) 
     if same and _definite(H, dz, p, exact, tols):
         seq = [(i, dz if i < p else 0) for i in range(1, p + 1)]
         seq[0] = (1, d)
-        return SplitGerm(0, [], "isolated", order, 2, [], p, 0, d, sequence=seq,
+        return SplitGerm(local_dimension=0, half_branches=[], type="isolated", order=order, min_order=2,
+                         cone_lines=[], cone_order=p, cone_dimension=0, d=d, sequence=seq,
                          components=({"dimension": 0, "smooth": True},), method="morse")
     raise UnsupportedError(f"{what} whose lowest form is semidefinite with real zeros (or vanishes at the "
                            "sample points): higher terms of h decide; not decided")

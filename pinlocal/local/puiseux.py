@@ -393,4 +393,5 @@ def _germ2_with(eqs: list[dict], k: int, order: int, exact: bool, tols: Toleranc
             typ = "singular"
     if dim == 0:
         halves = []
-    return Germ(dim, halves, typ, order, m_min, cone_lines, cone_order, cone_dim, 2)
+    return Germ(local_dimension=dim, half_branches=halves, type=typ, order=order, min_order=m_min,
+                cone_lines=cone_lines, cone_order=cone_order, cone_dimension=cone_dim, d=2)

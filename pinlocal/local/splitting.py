@@ -236,7 +236,8 @@ def product_germ(factors: Sequence[tuple[list[int], Germ]], d: int, order: int, 
         return out
 
     seq = [(i, dim if i >= m_min else d) for i in range(1, m_min + 1)]
-    return SplitGerm(dim, halves, _type_of(pieces), order, m_min, [], m_min, dim, d, sequence=seq,
+    return SplitGerm(local_dimension=dim, half_branches=halves, type=_type_of(pieces), order=order,
+                     min_order=m_min, cone_lines=[], cone_order=m_min, cone_dimension=dim, d=d, sequence=seq,
                      components=tuple(pieces), method="product", sampler=sampler,
                      notes=tuple(n for _, g in factors for n in getattr(g, "notes", ())))
 
@@ -293,8 +294,9 @@ def _sheets(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) 
     degrees = [lowest(e) for e in eqs]
     seq, top = _sequence(d, degrees, dim)
     typ = "regular" if len(choices) == 1 else "bifurcation"
-    return SplitGerm(dim, [], typ, order, min(degrees), [], top, dim, d, sequence=seq,
-                     components=comps, method="sheets", sampler=sampler, notes=_factoring_notes(report, tols))
+    return SplitGerm(local_dimension=dim, half_branches=[], type=typ, order=order, min_order=min(degrees),
+                     cone_lines=[], cone_order=top, cone_dimension=dim, d=d, sequence=seq, components=comps,
+                     method="sheets", sampler=sampler, notes=_factoring_notes(report, tols))
 
 
 def _factoring_notes(report: list, tols: Tolerances) -> tuple:
@@ -372,7 +374,8 @@ def _union(e: dict, d: int, order: int, exact: bool, tols: Tolerances, sub_germ:
                 out.append(u)
         return out
     notes = _factoring_notes(report, tols) + notes + tuple(n for _, g in pieces for n in getattr(g, "notes", ()))
-    return SplitGerm(dim, halves, _type_of(comps), order, p, [], top, cdim, d, sequence=seq,
+    return SplitGerm(local_dimension=dim, half_branches=halves, type=_type_of(comps), order=order, min_order=p,
+                     cone_lines=[], cone_order=top, cone_dimension=cdim, d=d, sequence=seq,
                      components=tuple(comps), method="union", sampler=sampler, notes=notes)
 
 
@@ -392,7 +395,8 @@ def split_germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerance
                    if any(mm[i] for mm in e for i in idx)]
             g = sub_germ(sub, len(idx), order, exact) if sub else None
             if g is None:       # a free block: smooth R^k factor
-                g = SplitGerm(len(idx), [], "regular", order, None, [], 1, len(idx), len(idx),
+                g = SplitGerm(local_dimension=len(idx), half_branches=[], type="regular", order=order,
+                              min_order=None, cone_lines=[], cone_order=1, cone_dimension=len(idx), d=len(idx),
                               components=({"dimension": len(idx), "smooth": True},), method="free")
             factors.append((idx, g))
         return product_germ(factors, d, order, m_min)

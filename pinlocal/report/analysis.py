@@ -28,7 +28,7 @@ def analysis_json(a: Analysis) -> dict:
             "local_dof": a.local_dof, "approximation_order": a.approximation_order,
             "tangent_cone": {"order": a.cone.order, "dimension": a.cone.dimension},
             "branches": [{"tangent": [float(v) for v in b.tangent], "smooth": bool(b.smooth)} for b in a.branches],
-            "type": a.type, "singularity": dict(a.singularity),
+            "type": a.type, "singularity": a.singularity.as_dict(),
             "rank_strata": [{"k": k, "local_dimension": dim} for k, dim in a.rank_strata],
             "configuration": [float(v) for v in a.configuration],
             "components": [dict(c) for c in a.components],
@@ -113,14 +113,14 @@ def analysis_text(a: Analysis) -> str:
             out.append(f"  {i + 1}: tangent {_vec(b.tangent)}  {'smooth' if b.smooth else 'not smooth (ramification %d)' % b.ramification}")
     s = a.singularity
     out.append("singularities (seed's definitions):")
-    out.append(f"  constraint: {s['constraint']} — rank {a.rank} {'<' if s['constraint'] else '='} d_max {a.max_rank}")
-    kin = s["kinematic"]
+    out.append(f"  constraint: {s.constraint} — rank {a.rank} {'<' if s.constraint else '='} d_max {a.max_rank}")
+    kin = s.kinematic
     kin_s = {True: f"the differential DOF is not constant on V near {at}",
              False: f"the differential DOF is constant on V near {at}",
              None: ("undecided (V and L_{r+1} have the same dimension; containment not decided)"
                     if a.strata is not None else "undecided (rank strata not computed)")}[kin]
     out.append(f"  kinematic: {kin} — {kin_s}")
-    out.append(f"  c-space: {s['cspace']} — V {'is not' if s['cspace'] else 'is'} a smooth manifold at {at}")
+    out.append(f"  c-space: {s.cspace} — V {'is not' if s.cspace else 'is'} a smooth manifold at {at}")
     if a.rank_strata:
         eq = a.strata.equations if a.strata is not None else {}
         out.append("rank strata (L_k = points of V of rank < k):")
@@ -130,7 +130,7 @@ def analysis_text(a: Analysis) -> str:
                 counts = (f"   [{eq['schur'][k]} Schur-complement minor(s); the seed's eq. Lknu: "
                           f"{eq['seed'][k]:,} {k}-minors]")
             out.append(f"  L_{k}: local dim {dim}{counts}")
-    elif not s["constraint"]:
+    elif not s.constraint:
         out.append(f"rank strata: none (rank J({at}) = d_max)")
     else:
         out.append("rank strata: not computed")
@@ -161,9 +161,9 @@ def analysis_html(a: Analysis) -> str:
             ("type", f"{a.type} — {type_description(a.type, at)}"),
             ("components", ", ".join(f"dim {p['dimension']} {'smooth' if p['smooth'] else 'not smooth'}"
                                      for p in a.components) or "—"),
-            ("constraint singularity", flag[s.get("constraint")]),
-            ("kinematic singularity", flag[s.get("kinematic")]),
-            ("c-space singularity", flag[s.get("cspace")]),
+            ("constraint singularity", flag[s.constraint]),
+            ("kinematic singularity", flag[s.kinematic]),
+            ("c-space singularity", flag[s.cspace]),
             ("certified", "yes" if a.certified else "NO (see notes)")]
     out = ['<table style="border-collapse:collapse">']
     out += [f"<tr><th {cell}>{esc(k)}</th><td {cell}>{esc(v)}</td></tr>" for k, v in rows]

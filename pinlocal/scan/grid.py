@@ -221,7 +221,7 @@ def _design_signature(mech: Mechanism, parameter: str, value: float, q, tol: flo
     except UnsupportedError as exc:
         return ("error: " + str(exc),), None
     s = a.singularity
-    return (a.type, a.local_dof, a.rank, bool(s["constraint"]), bool(s["cspace"])), analysis_json(a)
+    return (a.type, a.local_dof, a.rank, bool(s.constraint), bool(s.cspace)), analysis_json(a)
 
 
 def _design_task(mech: Mechanism, parameter: str, value: float, q, tol: float) -> tuple:

@@ -147,9 +147,9 @@ def event_kinds(located: Located, ranks: dict, generic: dict, analysis: Any) -> 
     """
     kinds = []
     if analysis is not None:
-        if analysis.singularity.get("constraint"):
+        if analysis.singularity.constraint:
             kinds.append("constraint")
-        if analysis.singularity.get("cspace"):
+        if analysis.singularity.cspace:
             kinds.append("cspace")
     elif ranks["J"][0] < generic["J"]:
         kinds.append("constraint")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
 
@@ -31,6 +31,12 @@ def _pin():
 
 
 # ---------------------------------------------------------------- metadata
+
+ClosureKind = Literal["6d", "3d"]
+"""``6d``: two frames coincide as placements; ``3d``: their origins coincide."""
+JointKind = Literal["revolute", "unbounded", "prismatic", "helical", "spherical", "zyx", "universal", "closure"]
+"""Where a mechanism joint lives in the ``pin.Model`` (:class:`JointMap`)."""
+
 
 @dataclass(frozen=True, eq=False)
 class Closure:
@@ -56,7 +62,7 @@ class Closure:
     """
 
     name: str
-    kind: str
+    kind: ClosureKind
     joint1: int
     placement1: np.ndarray
     joint2: int
@@ -80,7 +86,7 @@ class JointMap:
     """
 
     pin_joint: int
-    kind: str
+    kind: JointKind
     index: int = 0
 
 
