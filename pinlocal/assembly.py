@@ -45,6 +45,7 @@ from .mechanism import Mechanism
 from .continuation import LoopClosure
 from .progress import progress
 from .screws import Ad, exp_screw, inverse_transform
+from .tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["assemble", "at_configuration", "loop_residual", "gimbal_margins", "rebase_triple",
            "hold_indices", "AssemblyReport"]
@@ -114,11 +115,12 @@ def _scale(mech: Mechanism) -> float:
     return max(1.0, float(np.max(np.abs(Y))) if mech.n else 1.0)
 
 
-def _polish(system: LoopClosure, x: np.ndarray, free: np.ndarray, goal: float) -> tuple[np.ndarray, np.ndarray]:
+def _polish(system: LoopClosure, x: np.ndarray, free: np.ndarray, goal: float,
+            tols: Tolerances = DEFAULT_TOLERANCES) -> tuple[np.ndarray, np.ndarray]:
     """Minimum-norm Gauss-Newton steps on the free joints (quadratic convergence onto V)."""
     r, A = system.evaluate(x)
     for _ in range(8):
-        if float(np.max(np.abs(r))) <= 1e-3 * goal:
+        if float(np.max(np.abs(r))) <= tols.polish_goal * goal:
             break
         step = np.zeros_like(x)
         step[free] = -np.linalg.lstsq(A[:, free], r, rcond=1e-12)[0]
@@ -130,7 +132,7 @@ def _polish(system: LoopClosure, x: np.ndarray, free: np.ndarray, goal: float) -
 
 
 def _nearest(system: LoopClosure, x: np.ndarray, start: np.ndarray, free: np.ndarray, lo: np.ndarray,
-             hi: np.ndarray, goal: float) -> np.ndarray:
+             hi: np.ndarray, goal: float, tols: Tolerances = DEFAULT_TOLERANCES) -> np.ndarray:
     """Slide a closed ``x`` along V to a point nearest ``start`` (local foot of the perpendicular).
 
     Each step is a minimum-norm Newton step back onto V plus the part of
@@ -145,13 +147,13 @@ def _nearest(system: LoopClosure, x: np.ndarray, start: np.ndarray, free: np.nda
         Af = A[:, free]
         d = (start - best)[free]
         tangent = d - np.linalg.lstsq(Af, Af @ d, rcond=1e-10)[0]
-        if float(np.linalg.norm(tangent)) < 1e-12:
+        if float(np.linalg.norm(tangent)) < tols.slide_stop:
             break
         cand = best.copy()
         cand[free] += tangent - np.linalg.lstsq(Af, r, rcond=1e-12)[0]
-        cand, rc = _polish(system, cand, free, goal)
+        cand, rc = _polish(system, cand, free, goal, tols)
         ok = (float(np.max(np.abs(rc))) <= goal and np.all(cand[free] >= lo) and np.all(cand[free] <= hi)
-              and np.linalg.norm(cand - start) < np.linalg.norm(best - start) - 1e-15)
+              and np.linalg.norm(cand - start) < np.linalg.norm(best - start) - tols.newton_step)
         if not ok:
             break
         best = cand
@@ -159,7 +161,7 @@ def _nearest(system: LoopClosure, x: np.ndarray, start: np.ndarray, free: np.nda
 
 
 def _newton(system: LoopClosure, x: np.ndarray, free: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-            goal: float, iterations: int = 60) -> tuple[np.ndarray, np.ndarray]:
+            goal: float, iterations: int = 60, tols: Tolerances = DEFAULT_TOLERANCES) -> tuple[np.ndarray, np.ndarray]:
     """Minimum-norm Gauss-Newton with backtracking, kept inside the bounds (cheap first try)."""
     r, A = system.evaluate(x)
     cost = float(r @ r)
@@ -173,7 +175,7 @@ def _newton(system: LoopClosure, x: np.ndarray, free: np.ndarray, lo: np.ndarray
             room = np.where(d > 0, (hi - y) / d, np.where(d < 0, (lo - y) / d, np.inf))
         t = min(1.0, float(np.min(room)) if room.size else 1.0)
         improved = False
-        while t > 1e-4:
+        while t > tols.backtrack:
             xn = x.copy()
             xn[free] = y + t * d
             rn, An = system.evaluate(xn)
@@ -187,10 +189,10 @@ def _newton(system: LoopClosure, x: np.ndarray, free: np.ndarray, lo: np.ndarray
 
 
 def _solve(system: LoopClosure, x0: np.ndarray, free: np.ndarray, bounds, goal: float,
-           deadline: float) -> tuple[np.ndarray, np.ndarray]:
+           deadline: float, tols: Tolerances = DEFAULT_TOLERANCES) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Newton from ``x0`` (free joints only); if it stalls, one least-squares run, then polishing."""
     from scipy.optimize import least_squares
-    x, r = _newton(system, x0, free, bounds[0], bounds[1], goal)
+    x, r = _newton(system, x0, free, bounds[0], bounds[1], goal, tols=tols)
     if float(np.max(np.abs(r))) <= goal:
         return x, r
     base = x0.copy()
@@ -208,20 +210,29 @@ def _solve(system: LoopClosure, x0: np.ndarray, free: np.ndarray, bounds, goal: 
     boxed = np.isfinite(lo).any() or np.isfinite(hi).any()
     method = "trf" if boxed or 12 * system.mechanism.gamma < int(free.sum()) else "lm"
     budget = max(20, min(400, int(50 * max(0.0, deadline - time.monotonic()))))
-    kw = dict(jac=jac, method=method, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=budget)
+    stop = tols.solver_stop
+    kw = dict(jac=jac, method=method, xtol=stop, ftol=stop, gtol=stop, max_nfev=budget)
     if boxed:
         kw["bounds"] = (lo, hi)
     sol = least_squares(fun, y0, **kw)
     x = x0.copy()
     x[free] = sol.x
-    return _polish(system, x, free, goal)
+    return _polish(system, x, free, goal, tols)
 
 
 def _worst_loop(r: np.ndarray, gamma: int) -> int:
     return int(np.argmax([np.max(np.abs(r[12 * l:12 * l + 12])) for l in range(gamma)]))
 
 
-def _alone(system: LoopClosure, l: int, x: np.ndarray, rng: np.random.Generator, starts: int = 16) -> float:
+def _worst_alone(system: LoopClosure, x: np.ndarray, r: np.ndarray, rng: np.random.Generator,
+                 tols: Tolerances) -> tuple[int, float]:
+    """The loop with the largest residual at ``x`` and its best residual when closed on its own (:func:`_alone`)."""
+    worst = _worst_loop(r, system.mechanism.gamma)
+    return worst, _alone(system, worst, x, rng, tols=tols)
+
+
+def _alone(system: LoopClosure, l: int, x: np.ndarray, rng: np.random.Generator, starts: int = 16,
+           tols: Tolerances = DEFAULT_TOLERANCES) -> float:
     """Smallest residual of loop ``l`` alone over ``starts`` runs moving only its own joints."""
     from scipy.optimize import least_squares
     m = system.mechanism
@@ -242,8 +253,8 @@ def _alone(system: LoopClosure, l: int, x: np.ndarray, rng: np.random.Generator,
         start = x.copy()
         if k:
             start[joints] = rng.uniform(-np.pi, np.pi, len(joints))
-        sol = least_squares(fun, start[joints], jac=jac, method="trf", xtol=1e-15, ftol=1e-15, gtol=1e-15,
-                            max_nfev=200)
+        sol = least_squares(fun, start[joints], jac=jac, method="trf", xtol=tols.solver_stop,
+                            ftol=tols.solver_stop, gtol=tols.solver_stop, max_nfev=200)
         best = min(best, float(np.max(np.abs(sol.fun))))
     return best
 
@@ -251,7 +262,7 @@ def _alone(system: LoopClosure, l: int, x: np.ndarray, rng: np.random.Generator,
 def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 1e-12, max_iter: int = 500,
              rebase_spherical: bool = True, gimbal_threshold: float = 0.3,
              hold: Sequence[str] | str | None = (), time_limit: float | None = 30.0, seed: int = 0,
-             report: bool = False, progress_stream=None):
+             report: bool = False, progress_stream=None, tolerances: Tolerances | None = None):
     """A closed configuration near ``q`` by least squares with restarts; returns the mechanism with ``q0`` set.
 
     Parameters
@@ -278,6 +289,9 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
         Seed of the restarts (results are reproducible).
     report : bool
         Also return an :class:`AssemblyReport`.
+    tolerances : Tolerances, optional
+        Stopping criteria of the solvers (``solver_stop``, ``polish_goal``, ``slide_stop``,
+        ``backtrack``, ``newton_step``) and ``unclosable``; default :class:`Tolerances()`.
 
     Returns
     -------
@@ -292,6 +306,7 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
         residual, the starts tried, and whether that loop cannot close on its own).
     """
     t0 = time.monotonic()
+    tols = Tolerances.coerce(tolerances)
     deadline = np.inf if time_limit is None else t0 + float(time_limit)
     where = mech.source or mech.name
     if mech.parameters:
@@ -322,7 +337,7 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
             start[free] += d[free]
             start[free] = np.clip(start[free], lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo)) \
                 if np.isfinite(lo).any() or np.isfinite(hi).any() else start[free]
-        x, r = _solve(system, start, free, (lo, hi), goal, deadline)
+        x, r = _solve(system, start, free, (lo, hi), goal, deadline, tols)
         starts = k + 1
         if float(np.max(np.abs(r))) < float(np.max(np.abs(best_r))):
             best_x, best_r = x, r
@@ -330,26 +345,24 @@ def assemble(mech: Mechanism, q: Sequence[float] | None = None, *, tol: float = 
             break
         if k == 0:
             # a loop that does not close even with only its own joints moving makes restarts futile
-            worst = _worst_loop(best_r, mech.gamma)
-            alone = _alone(system, worst, best_x, rng)
-            if alone > 1e3 * goal:
+            worst, alone = _worst_alone(system, best_x, best_r, rng, tols)
+            if alone > tols.unclosable * goal:
                 break
     res = float(np.max(np.abs(best_r)))
     elapsed = time.monotonic() - t0
     if res > goal:
-        worst = _worst_loop(best_r, mech.gamma)
-        name = mech.loops[worst].name
         if alone is None or worst != _worst_loop(best_r, mech.gamma):
-            alone = _alone(system, worst, best_x, rng)
+            worst, alone = _worst_alone(system, best_x, best_r, rng, tols)
+        name = mech.loops[worst].name
         why = (f"; this loop does not close even on its own (best residual {alone:.3g} over 16 starts "
                f"moving only its {len(set(mech.loops[worst].joints))} joints): the model seems to have "
-               "no closed configuration" if alone > 1e3 * goal else "")
+               "no closed configuration" if alone > tols.unclosable * goal else "")
         limit = (f" within the time limit of {time_limit:g} s" if time_limit is not None and
                  time.monotonic() > deadline else "")
         raise NotClosedError(
             f"{where}: cannot assemble{limit}: loop '{name}' keeps a residual of {res:.3g} "
             f"after {starts} start(s) near the given configuration" + why)
-    x = _nearest(system, best_x, x0, free, lo, hi, goal)
+    x = _nearest(system, best_x, x0, free, lo, hi, goal, tols)
     # wrap angles of revolute/helical joints to (-pi, pi] (the loops are 2 pi periodic in them)
     Y = mech.screw_array()
     hel = np.abs(np.einsum("ij,ij->i", Y[:, :3], Y[:, 3:])) > 1e-12

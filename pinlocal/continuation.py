@@ -42,7 +42,7 @@ from .errors import ModelError
 from .expansion import expand
 from .linalg import kernel_basis
 from .mechanism import Mechanism
-from .tolerances import DEFAULT_TOLERANCES
+from .tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["LoopClosure", "TruncatedSystem", "Trace", "Predictor", "correct", "trace",
            "trace_branch", "trace_truncated", "half_branch_starts", "kernel_basis", "DEFAULT_TOL"]
@@ -295,7 +295,8 @@ def _as_predictor(start: Predictor | np.ndarray) -> Predictor:
 
 
 def trace(system, start: Predictor | np.ndarray, *, steps: int = 24, step_size: float = 0.02,
-          tol: float = DEFAULT_TOL, inside: Callable[[np.ndarray], bool] | None = None) -> Trace:
+          tol: float = DEFAULT_TOL, inside: Callable[[np.ndarray], bool] | None = None,
+          tols: Tolerances = DEFAULT_TOLERANCES) -> Trace:
     """Trace the curve of ``F = 0`` leaving ``x = 0`` along a half-branch.
 
     Parameters
@@ -310,6 +311,8 @@ def trace(system, start: Predictor | np.ndarray, *, steps: int = 24, step_size: 
         Nominal distance between consecutive points (joint-space norm).
     tol : float
         Residual tolerance relative to ``system.scale``.
+    tols : Tolerances
+        ``tangent_zero``: when tracing stops for want of a tangent direction.
     inside : callable, optional
         Stop (``complete=False``, reason "left window") at the first point for which it is False.
 
@@ -355,7 +358,7 @@ def trace(system, start: Predictor | np.ndarray, *, steps: int = 24, step_size: 
         sec = x0 - pts[-2]
         N = kernel_basis(system.jacobian(x0))
         t = N @ (N.T @ sec) if N.shape[1] else np.zeros(n)
-        if np.linalg.norm(t) < 1e-12 * max(1.0, np.linalg.norm(sec)):
+        if np.linalg.norm(t) < tols.tangent_zero * max(1.0, np.linalg.norm(sec)):
             return Trace(np.array(pts), np.array(res), False, "no tangent direction (isolated or singular point)")
         t = t / np.linalg.norm(t)
         accepted = False
@@ -434,7 +437,7 @@ def _sphere_directions(d: int, samples: int) -> np.ndarray:
 
 
 def half_branch_starts(system, radius: float, *, samples: int = 32, tol: float = DEFAULT_TOL,
-                       max_points: int | None = None) -> np.ndarray:
+                       max_points: int | None = None, tols: Tolerances = DEFAULT_TOLERANCES) -> np.ndarray:
     """Points of ``{F = 0} ∩ {|x| = radius}`` found from directions of ``ker dF(0)``.
 
     For a curve germ at 0 and a small radius each real half-branch crosses the
@@ -446,7 +449,7 @@ def half_branch_starts(system, radius: float, *, samples: int = 32, tol: float =
     Returns
     -------
     ndarray of shape (h, n)
-        Distinct points (closer than ``1e-4 radius`` counts as one), sorted by
+        Distinct points (closer than ``tols.same_point * radius`` counts as one), sorted by
         their first non-zero coordinate pattern for a deterministic order.
         With more than ``max_points`` distinct points (a higher-dimensional
         germ) it stops early and returns what it has.
@@ -460,7 +463,7 @@ def half_branch_starts(system, radius: float, *, samples: int = 32, tol: float =
         x, _, ok = correct(system, radius * (N @ u), sphere=radius, tol=tol)
         if not ok:
             continue
-        if all(np.linalg.norm(x - y) > 1e-4 * radius for y in found):
+        if all(np.linalg.norm(x - y) > tols.same_point * radius for y in found):
             found.append(x)
             if max_points is not None and len(found) > max_points:
                 break

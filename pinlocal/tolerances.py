@@ -16,7 +16,7 @@ Examples
 >>> Tolerances.coerce(None) == Tolerances()
 True
 >>> sorted(Tolerances().as_dict())[:3]
-['degenerate', 'isolated', 'kernel']
+['backtrack', 'common_zero', 'concurrent_axes']
 """
 from __future__ import annotations
 
@@ -80,6 +80,45 @@ class Tolerances:
     same_tangent : float
         Two smooth pieces have the same tangent space when the (Frobenius) norm of the difference
         of their orthogonal projectors is at most this (such pieces are not decided as sheets).
+    same_point : float
+        Continuation: points corrected onto a small sphere of radius ``rho`` closer than
+        ``same_point * rho`` are one point (one real half-branch).
+    tangent_zero : float
+        Continuation: tracing stops ("no tangent direction") when the part of the secant in
+        ``ker J`` is shorter than ``tangent_zero * max(1, |secant|)``.
+    solver_stop : float
+        ``xtol``, ``ftol`` and ``gtol`` of the least-squares solver runs (assembly; the search for
+        tangent directions of germs in ``d >= 3`` kernel coordinates).
+    newton_step : float
+        Newton iterations stop when the step is shorter than this (the polishing of a tangent
+        direction, ``d >= 3``); assembly's sliding towards the given configuration keeps a step
+        only when it gets nearer by more than this.
+    common_zero : float
+        ``d >= 3``: a polished tangent direction is a common zero of the lowest forms (scaled to
+        unit largest coefficient) when every form is at most this there; otherwise: not decided.
+    same_start : float
+        ``d >= 3``: a least-squares solution closer than this to a tangent direction found already
+        (up to sign, unit sphere) is not polished again.
+    same_direction : float
+        ``d >= 3``: two polished tangent directions closer than this (up to sign) are one.
+    polish_goal : float
+        Assembly: Gauss-Newton polishing stops at ``polish_goal *`` the closure goal.
+    slide_stop : float
+        Assembly: sliding along ``V`` towards the given configuration stops when the tangent
+        part of the remaining displacement is shorter than this.
+    backtrack : float
+        Assembly: the backtracking line search gives up below this fraction of the Newton step.
+    unclosable : float
+        Assembly: a loop whose best residual with only its own joints moving exceeds
+        ``unclosable *`` the closure goal cannot close (restarts stop; the error says so).
+    snap : float
+        Pinocchio reader: screw entries below ``snap *`` the largest entry are rounding noise of
+        the placements and set to zero (so axis-aligned models stay exact).
+    spherical_axes : float
+        Pinocchio reader: three revolute joints in a row form a spherical joint only when the
+        smallest singular value of their unit axes exceeds this (independent axes)...
+    concurrent_axes : float
+        ...and their axes meet in one point to ``concurrent_axes * max(1, largest screw entry)``.
     """
 
     rank: float = 1e-9
@@ -101,6 +140,20 @@ class Tolerances:
     recentre: float = 8.0
     smooth_gap: float = 100.0
     same_tangent: float = 1e-6
+    same_point: float = 1e-4
+    tangent_zero: float = 1e-12
+    solver_stop: float = 1e-15
+    newton_step: float = 1e-15
+    common_zero: float = 1e-12
+    same_start: float = 1e-4
+    same_direction: float = 1e-6
+    polish_goal: float = 1e-3
+    slide_stop: float = 1e-12
+    backtrack: float = 1e-4
+    unclosable: float = 1e3
+    snap: float = 1e-13
+    spherical_axes: float = 1e-6
+    concurrent_axes: float = 1e-9
 
     @classmethod
     def from_tol(cls, tol: float) -> "Tolerances":

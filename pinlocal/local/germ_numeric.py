@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import UnsupportedError
 from ..linalg import numerical_rank, pivots as _pivots
-from ..tolerances import Tolerances
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .germ_types import ConeLine, Germ, HalfBranch, _contact, _eval_along
 
 
@@ -41,18 +41,20 @@ def _germ_high(eqs: list[dict], d: int, order: int, m_min: int, tols: Tolerances
         forms.append((mj, _form_evaluator(f, d), _form_gradient(f, d)))
     for i in sorted({mj for mj, _, _ in forms}):
         active = [(f, g) for mj, f, g in forms if mj <= i]
-        if sphere_minimum(active, d, starts) > tols.isolated:
+        if sphere_minimum(active, d, starts, tols=tols) > tols.isolated:
             seq = [(k, d) for k in range(1, m_min)] + [(k, None) for k in range(m_min, i)] + [(i, 0)]
             return Germ.isolated(d, order, min_order=m_min, cone_order=i, sequence=seq)
     return _germ_high_curves(eqs, forms, d, order, m_min, tols)
 
 
-def sphere_minimum(forms: list, d: int, starts: int = 60, seed: int = 12345) -> float:
+def sphere_minimum(forms: list, d: int, starts: int = 60, seed: int = 12345, *,
+                   tols: Tolerances = DEFAULT_TOLERANCES) -> float:
     """Smallest ``sum_j G_j(a)^2`` found on the unit sphere (seeded multi-start least squares).
 
     ``forms``: ``(evaluator, gradient)`` pairs of homogeneous forms scaled to unit largest
     coefficient (:func:`_form_evaluator`, :func:`_form_gradient`).  A numerical search: the caller
-    compares the result with ``Tolerances.isolated``.
+    compares the result with ``Tolerances.isolated``, so the search stops as soon as the minimum is
+    at most ``tols.isolated`` (the comparison cannot change any more).
     """
     from scipy.optimize import least_squares
 
@@ -64,13 +66,14 @@ def sphere_minimum(forms: list, d: int, starts: int = 60, seed: int = 12345) -> 
 
     best = np.inf
     for x0 in np.random.default_rng(seed).normal(size=(starts, d)):
-        sol = least_squares(res, x0 / np.linalg.norm(x0), jac=jac, xtol=1e-14, ftol=1e-14, gtol=1e-14)
+        stop = tols.solver_stop
+        sol = least_squares(res, x0 / np.linalg.norm(x0), jac=jac, xtol=stop, ftol=stop, gtol=stop)
         nrm = np.linalg.norm(sol.x)
-        if not nrm > 1e-12:
+        if not nrm > 1e-12:         # guards the division only (the solution has norm 1 otherwise)
             continue
         a = sol.x / nrm
         best = min(best, float(np.sum([f(a) ** 2 for f, _ in forms])))
-        if best < 1e-10:
+        if best <= tols.isolated:
             break
     return best
 
@@ -125,7 +128,7 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
             r = np.concatenate([[low[i][1](a) for i in sel], [(a @ a - 1) / 2]])
             step = np.linalg.solve(A, r)
             a = a - step
-            if np.linalg.norm(step) < 1e-15:
+            if np.linalg.norm(step) < tols.newton_step:
                 break
         return a / np.linalg.norm(a)
 
@@ -139,17 +142,18 @@ def _germ_high_curves(eqs: list[dict], forms: list, d: int, order: int, m_min: i
 
     for x0 in rng.normal(size=(starts, d)):
         x0 = x0 / np.linalg.norm(x0)
-        sol = least_squares(res2, x0, jac=jac2, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        stop = tols.solver_stop
+        sol = least_squares(res2, x0, jac=jac2, xtol=stop, ftol=stop, gtol=stop)
         if not np.linalg.norm(sol.x) > 1e-12 or float(np.sum(res(sol.x) ** 2)) > tols.isolated:
-            continue
+            continue                # (the norm test guards the division only)
         a0 = sol.x / np.linalg.norm(sol.x)
-        if any(min(np.linalg.norm(a0 - z), np.linalg.norm(a0 + z)) < 1e-4 for z in zeros):
+        if any(min(np.linalg.norm(a0 - z), np.linalg.norm(a0 + z)) < tols.same_start for z in zeros):
             continue
         a = polish(a0)
-        if np.max(np.abs(res(a))) > 1e-12:
+        if np.max(np.abs(res(a))) > tols.common_zero:
             raise UnsupportedError(f"real germ in {d} kernel coordinates: the lowest forms nearly vanish at a "
                                    "direction that is not a common zero; not decided")
-        if not any(min(np.linalg.norm(a - z), np.linalg.norm(a + z)) < 1e-6 for z in zeros):
+        if not any(min(np.linalg.norm(a - z), np.linalg.norm(a + z)) < tols.same_direction for z in zeros):
             zeros.append(a)
     return curves_through(eqs, zeros, d, order, m_min, tols)
 

@@ -178,7 +178,7 @@ def _definite(H: dict, dz: int, p: int, exact: bool, tols: Tolerances) -> bool:
     if exact:
         return no_common_real_zero([H], dz) is True
     act = [(_form_evaluator(H, dz), _form_gradient(H, dz))]
-    return sphere_minimum(act, dz) > tols.isolated
+    return sphere_minimum(act, dz, tols=tols) > tols.isolated
 
 
 def _smooth_graph(d: int, order: int, k: int, T, phi: list) -> SplitGerm:

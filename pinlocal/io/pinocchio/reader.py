@@ -42,6 +42,7 @@ import sympy as sp
 from ...errors import ModelError
 from ...mechanism import Joint, Loop, Mechanism, Mimic
 from ...screws import inverse_transform, skew
+from ...tolerances import Tolerances
 from ...validate import check_numbers, one_line
 from .constraints import _constraint_frames, _fixed_base, actuated_names, constraint_list
 from .robot import Closure, JointMap, RobotModel, _homog, _pin, native_mimic_screw, world_jacobian
@@ -57,9 +58,6 @@ _HELICAL = {"JointModelHX", "JointModelHY", "JointModelHZ", "JointModelHelicalUn
 _SPHERICAL = {"JointModelSpherical": "spherical", "JointModelSphericalZYX": "zyx",
               "JointModelUniversal": "universal"}
 
-# entries below this (relative to the model's largest screw entry) are
-# floating noise of the rpy -> rotation conversion and are set to zero
-_SNAP = 1e-13
 
 
 def _classify(model, jid: int, where: str) -> tuple[str, int]:
@@ -269,9 +267,13 @@ def _closure_loops(model, data, bodies, t: _Tree, constraint_models, closure_nam
     return closures, loops, tree_extra
 
 
-def _rounded(raw: Sequence[np.ndarray], exact: bool | None, where: str, scale: float) -> tuple[list, bool]:
-    """Screws as sympy entries: exact dyadic rationals when all are short binary fractions (or ``exact``)."""
-    snapped = [np.where(np.abs(y) < _SNAP * scale, 0.0, y) for y in raw]
+def _rounded(raw: Sequence[np.ndarray], exact: bool | None, where: str, scale: float,
+             tols: Tolerances) -> tuple[list, bool]:
+    """Screws as sympy entries: exact dyadic rationals when all are short binary fractions (or ``exact``).
+
+    Entries below ``tols.snap * scale`` are floating noise of the rpy -> rotation conversion: zero.
+    """
+    snapped = [np.where(np.abs(y) < tols.snap * scale, 0.0, y) for y in raw]
     if exact is None:
         exact = all(_dyadic(float(v)) is not None for y in snapped for v in y)
     screws = []
@@ -314,11 +316,34 @@ def _loops(loop_seqs, mimics: Sequence[Mimic]) -> list[Loop]:
     return loops
 
 
+def _tree_paths(model, t: _Tree) -> tuple[Callable[[int], list[int]], list, list]:
+    """``path_to(pin joint)`` (mechanism entries from the root, chain order) and the paths of every joint / mimic.
+
+    See :attr:`RobotModel.tree_paths` and :attr:`RobotModel.mimic_paths` (entries ``-(k+1)``: mimic ``k``).
+    """
+    def path_to(jid: int) -> list[int]:
+        out: list[int] = []
+        for a in list(model.supports[jid])[1:]:
+            out.extend(t.per_pin[a])
+        return out
+
+    tree_paths, mimic_paths = [], [None] * len(t.mimics)
+    for jid in range(1, model.njoints):
+        full = path_to(jid)
+        for k, i in enumerate(t.per_pin[jid]):
+            path = tuple(full[:len(full) - len(t.per_pin[jid]) + k + 1])
+            if i >= 0:
+                tree_paths.append(path)
+            else:
+                mimic_paths[-i - 1] = path
+    return path_to, tree_paths, mimic_paths
+
+
 def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | None = None,
                    actuated: Sequence[str] | Any = (), source: str = "", description: str = "",
                    closure_names: Sequence[tuple[str, str]] | None = None,
                    geometry: Callable[[Any], Any] | None = None, exact: bool | None = None,
-                   mimic: dict | None = None, fix_base: bool = False) -> Mechanism:
+                   mimic: dict | None = None, fix_base: bool = False, tolerances: Tolerances | None = None) -> Mechanism:
     """Mechanism of a ``pin.Model`` with loop-closure constraints (SPEC 4.3).
 
     Parameters
@@ -355,6 +380,8 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
     fix_base : bool
         A free-flyer root joint is fixed at its neutral placement (the model's
         reference); without it such a root is refused.
+    tolerances : Tolerances, optional
+        ``snap``, ``spherical_axes``, ``concurrent_axes`` (default :class:`Tolerances()`).
 
     Returns
     -------
@@ -387,31 +414,18 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
 
     # revolute triples written in the URDF as a ball joint; actuated ones are
     # real joints whose Euler singularity is physical, so they are left alone
-    t.groups.extend(g for g in _revolute_triples(model, t.per_pin, t.raw, t.jmap)
+    tols = Tolerances.coerce(tolerances)
+    t.groups.extend(g for g in _revolute_triples(model, t.per_pin, t.raw, t.jmap, tols)
                     if not any(t.joints[i].name in actuated for i in g))
 
-    def path_to(jid: int) -> list[int]:
-        out: list[int] = []
-        for a in list(model.supports[jid])[1:]:
-            out.extend(t.per_pin[a])
-        return out
-
-    tree_paths, mimic_paths = [], [None] * len(t.mimics)
-    for jid in range(1, model.njoints):
-        full = path_to(jid)
-        for k, i in enumerate(t.per_pin[jid]):
-            path = tuple(full[:len(full) - len(t.per_pin[jid]) + k + 1])
-            if i >= 0:
-                tree_paths.append(path)
-            else:
-                mimic_paths[-i - 1] = path
+    path_to, tree_paths, mimic_paths = _tree_paths(model, t)
     closures, loop_seqs, extra = _closure_loops(model, data, bodies, t, constraint_models, closure_names, where, path_to)
     tree_paths.extend(extra)
 
     for name_, y in zip([j.name for j in t.joints] + [mi[0] for mi in t.mimics], t.raw + [mi[2] for mi in t.mimics]):
         check_numbers(y, f"{where}: joint '{one_line(name_)}' screw")   # a nan/huge placement built in Python
     scale = max([1.0] + [float(np.max(np.abs(y))) for y in t.raw])
-    screws, exact = _rounded(t.raw + [mi[2] for mi in t.mimics], exact, where, scale)
+    screws, exact = _rounded(t.raw + [mi[2] for mi in t.mimics], exact, where, scale, tols)
     joints = [Joint(j.name, j.type, s, j.bodies) for j, s in zip(t.joints, screws)]
     mimics = _mimic_joints(model, t, screws[len(t.raw):], where)
     loops = _loops(loop_seqs, mimics)
@@ -443,7 +457,8 @@ def _dyadic(v: float) -> sp.Rational | None:
     return sp.Rational(int(x), 4096)
 
 
-def _revolute_triples(model, per_pin: list[list[int]], raw: list[np.ndarray], jmap: list[JointMap]) -> list[tuple[int, ...]]:
+def _revolute_triples(model, per_pin: list[list[int]], raw: list[np.ndarray], jmap: list[JointMap],
+                      tols: Tolerances) -> list[tuple[int, ...]]:
     """Chains of three 1-DOF revolute Pinocchio joints forming a spherical joint.
 
     Joints ``a -> b -> c`` (``a`` the only parent of ``b``, ``b`` of ``c``, the
@@ -472,12 +487,12 @@ def _revolute_triples(model, per_pin: list[list[int]], raw: list[np.ndarray], jm
         idx = [per_pin[a][0], per_pin[b][0], per_pin[c][0]]
         Y = np.stack([raw[i] for i in idx])
         W = Y[:, :3]
-        if np.linalg.svd(W, compute_uv=False)[-1] < 1e-6:
+        if np.linalg.svd(W, compute_uv=False)[-1] < tols.spherical_axes:
             continue
         # common point x with x cross w_k = v_k for all three axes
         A = np.concatenate([-skew(W[k]) for k in range(3)])
         x = np.linalg.lstsq(A, Y[:, 3:].ravel(), rcond=None)[0]
-        if float(np.max(np.abs(A @ x - Y[:, 3:].ravel()))) > 1e-9 * max(1.0, float(np.max(np.abs(Y)))):
+        if float(np.max(np.abs(A @ x - Y[:, 3:].ravel()))) > tols.concurrent_axes * max(1.0, float(np.max(np.abs(Y)))):
             continue
         out.append(tuple(idx))
         taken.update((a, b, c))
