@@ -17,7 +17,6 @@ import sympy as sp
 
 import pinlocal
 from pinlocal.analysis import Singularity, analyze, approximation
-from pinlocal.report import analysis_json, analysis_text
 from pinlocal.motions import LoopClosure, correct
 
 x1, x2, x3, x4, x5, x6, x7, x8, x9, x10 = X = sp.symbols("x1:11")
