@@ -37,7 +37,9 @@ def test_example_notebook_runs_and_shows_table_scene_and_picture(tmp_path):
     table = "".join(_outputs(code[0], "text/html"))
     assert "pinlocal-analysis" in table and "bifurcation" in table and "rank J(q0) / d_max" in table
     scene = "".join(_outputs(code[1], "text/html"))
-    assert scene.startswith("<iframe srcdoc=") and "pinlocal-legend" in scene
+    assert scene.startswith('<div class="pinlocal-scene"><iframe srcdoc=') and "pinlocal-legend" in scene
+    # no warning in the notebook (IPython warns about HTML that starts with <iframe)
+    assert not [o for o in code[1].get("outputs", []) if o.get("name") == "stderr"]
     own = "".join(o.get("text", "") for o in code[2].get("outputs", []))
     assert "smooth branch through q0" in own
     assert "srcdoc" in "".join(_outputs(code[2], "text/html"))

@@ -194,3 +194,24 @@ def test_reports_name_the_mimic_position_and_merge_its_terms(tmp_path, capsys):
     assert main(["analyze", str(_toml(tmp_path))]) == 0
     out = capsys.readouterr().out
     assert "mimic joints: 5 = (1/2)*x2 + 0.25" in out.splitlines()[2]
+
+
+def test_drawing_includes_the_mimic_joint(tmp_path):
+    """The generated geometry draws the mimic joint and its bodies where the written-out linkage has them."""
+    from pinlocal.viz.geometry import drawn_points, joint_lines, joint_points, linkage_geometry
+    folded = [(0, 0, 1, 0, -1, 0), (0, 0, 1, 0, -2, 0), (0, 0, 1, 0, -1, 0), (0, 0, 1, 0, 0, 0)]
+    tables = "".join(f'[[joint]]\nname = "{k + 1}"\nscrew = {list(y)}\n' for k, y in enumerate(folded))
+    p = tmp_path / "fb.toml"
+    p.write_text(tables.replace('name = "4"\n', 'name = "4"\nmimic = { joint = "1", multiplier = -1 }\n')
+                 + '[[loop]]\njoints = ["1", "2", "3", "4"]\n')
+    m, ext = pinlocal.load(p), pinlocal.load(pinlocal.model_path("four_bar"))
+    g, ge = linkage_geometry(m), linkage_geometry(ext)
+    assert len(g.anchors) == 4 and len(g.bodies) == len(ge.bodies) == 4
+    assert sorted(tuple(sorted(b.joints)) for b in g.bodies) == sorted(tuple(sorted(b.joints)) for b in ge.bodies)
+    assert len(joint_lines(g)) == len(joint_lines(ge))
+    for t in (0.0, 0.2, -0.4):                      # the rhombus motion x = t (1, -1, 1), x4 = -t
+        q = np.array([t, -t, t])
+        np.testing.assert_allclose(drawn_points(m, g, q), joint_points(ext, ge, np.append(q, -t)), atol=1e-12)
+        assert joint_points(m, g, q).shape == (3, 3)
+    out = tmp_path / "fb.png"
+    assert main(["show", str(p), "--png", str(out)]) == 0 and out.stat().st_size > 0

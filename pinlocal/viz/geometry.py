@@ -37,7 +37,7 @@ import numpy as np
 from ..mechanism import Mechanism
 from ..screws import exp_screw
 
-__all__ = ["Body", "LinkageGeometry", "linkage_geometry", "body_placements", "joint_lines", "joint_points",
+__all__ = ["Body", "LinkageGeometry", "linkage_geometry", "body_placements", "joint_lines", "joint_points", "drawn_points",
            "bar_radius", "view_direction", "robot_visuals"]
 
 
@@ -58,15 +58,17 @@ class LinkageGeometry:
     ----------
     bodies : tuple of Body
     joint_bodies : tuple of (int, int)
-        ``(A, B)`` body indices per joint (the joint moves B relative to A).
+        ``(A, B)`` body indices per drawn joint (the joint moves B relative to A).  The drawn
+        joints are the mechanism's ``n`` joints, then its mimic joints (index ``n + k``), here
+        and in ``tree``, ``anchors``, ``axes`` and ``Body.joints``.
     ground : int
         Index of the ground body.
     tree : tuple of (int, int, int, int)
         ``(body, parent, joint, sign)`` in breadth-first order from the ground:
         ``g_body = g_parent exp(sign q_joint hat(Y_joint))``.
-    anchors : ndarray (n, 3)
+    anchors : ndarray (n + k, 3)
         Reference position of each joint (a point of its axis).
-    axes : ndarray (n, 3)
+    axes : ndarray (n + k, 3)
         Unit axis (revolute, helical) or direction (prismatic) of each joint.
     scale : float
         Size of the linkage (largest distance between anchors; 1 if they coincide).
@@ -102,6 +104,11 @@ class _UnionFind:
             self.parent[rb] = ra
 
 
+def _drawn(mech: Mechanism) -> tuple:
+    """The joints drawn: the mechanism's joints, then its mimic joints (drawing index ``n + k``)."""
+    return (*mech.joints, *mech.mimics)
+
+
 def _bodies_from_loops(mech: Mechanism) -> tuple[list[str], list[tuple[int, int]], int]:
     """Body names, ``(A, B)`` per joint and the ground index from the loops alone."""
     uf = _UnionFind()
@@ -111,6 +118,8 @@ def _bodies_from_loops(mech: Mechanism) -> tuple[list[str], list[tuple[int, int]
         m = len(loop.joints)
         key = lambda k: "ground" if k in (0, m) else (l, k)
         for pos, (j, s) in enumerate(zip(loop.joints, loop.signs)):
+            if loop.mimic and loop.mimic[pos] >= 0:
+                j = mech.n + loop.mimic[pos]          # a mimic joint is drawn as itself, not as its leader
             before, after = key(pos), key(pos + 1)
             a, b = (before, after) if s > 0 else (after, before)
             sides.setdefault(j, []).append((a, b))
@@ -120,7 +129,7 @@ def _bodies_from_loops(mech: Mechanism) -> tuple[list[str], list[tuple[int, int]
             uf.union(occ[0][1], b)
     roots: list = []
     jb: list[tuple[int, int]] = []
-    for j in range(mech.n):
+    for j in range(mech.n + len(mech.mimics)):
         if j not in sides:   # a joint in no loop: a dangling body of its own
             roots.append(("free", j))
             jb.append((roots.index(uf.find("ground")) if uf.find("ground") in roots else -1, len(roots) - 1))
@@ -142,7 +151,7 @@ def _bodies_from_loops(mech: Mechanism) -> tuple[list[str], list[tuple[int, int]
         if i == ground:
             names.append("ground")
         else:
-            js = sorted({mech.joints[j].name for j, (a, b) in enumerate(jb) if i in (a, b)})
+            js = sorted({_drawn(mech)[j].name for j, (a, b) in enumerate(jb) if i in (a, b)})
             names.append("link_" + "_".join(js))
     return names, jb, ground
 
@@ -174,16 +183,17 @@ def _anchor_on_axis(p: np.ndarray, w: np.ndarray, lines: list[tuple[np.ndarray, 
 def linkage_geometry(mech: Mechanism) -> LinkageGeometry:
     """Bodies, joint anchors and the placement tree of a screw model (see module docstring)."""
     m = mech.substituted() if mech.parameters else mech
-    n = m.n
-    Y = m.screw_array()
-    if all(j.bodies for j in m.joints):
+    drawn = _drawn(m)
+    n = len(drawn)
+    Y = _drawn_screws(m)
+    if all(j.bodies for j in drawn):
         names: list[str] = []
-        for j in m.joints:
+        for j in drawn:
             for b in j.bodies:
                 if b not in names:
                     names.append(b)
         ground = names.index("ground") if "ground" in names else 0
-        jb = [(names.index(j.bodies[0]), names.index(j.bodies[1])) for j in m.joints]
+        jb = [(names.index(j.bodies[0]), names.index(j.bodies[1])) for j in drawn]
     else:
         names, jb, ground = _bodies_from_loops(m)
     bodies = tuple(Body(nm, tuple(j for j, (a, b) in enumerate(jb) if i in (a, b)), i == ground)
@@ -245,18 +255,26 @@ def linkage_geometry(mech: Mechanism) -> LinkageGeometry:
     return LinkageGeometry(bodies, tuple(jb), ground, tuple(tree), anchors, axes, scale, normal)
 
 
+def _drawn_screws(m: Mechanism) -> np.ndarray:
+    """Reference screws of the drawn joints (mimic joints: their own screw ``Y_m``); shape ``(n + k, 6)``."""
+    YM = np.array([[float(e) for e in mi.screw] for mi in m.mimics], dtype=float).reshape(-1, 6)
+    return np.vstack([m.screw_array(), YM])
+
+
 def body_placements(geom: LinkageGeometry, mech: Mechanism, q: np.ndarray) -> np.ndarray:
     """Placements ``g_b(q)`` of all bodies (world from reference), shape ``(nb, 4, 4)``.
 
     The ground stays at the identity; bodies not connected to it (none in a
-    valid model) stay at the identity too.
+    valid model) stay at the identity too.  A mimic joint ``n + k`` of the tree
+    turns by ``a x_leader`` (its value relative to the reference).
     """
     m = mech.substituted() if mech.parameters else mech
-    Y = m.screw_array()
+    Y = _drawn_screws(m)
     q = np.asarray(q, dtype=float)
+    value = np.concatenate([q, [float(mi.multiplier) * q[mi.leader] for mi in m.mimics]])
     G = np.tile(np.eye(4), (len(geom.bodies), 1, 1))
     for body, parent, j, s in geom.tree:
-        G[body] = G[parent] @ exp_screw(s * Y[j], q[j])
+        G[body] = G[parent] @ exp_screw(s * Y[j], value[j])
     return G
 
 
@@ -298,9 +316,14 @@ def bar_radius(geom: LinkageGeometry) -> float:
 
 def joint_points(mech: Mechanism, geom: LinkageGeometry, q: np.ndarray) -> np.ndarray:
     """World positions of the joint anchors at ``q`` (each carried by its first body), shape (n, 3)."""
+    return drawn_points(mech, geom, q)[:mech.n]
+
+
+def drawn_points(mech: Mechanism, geom: LinkageGeometry, q: np.ndarray) -> np.ndarray:
+    """:func:`joint_points` of every drawn joint, the mimic joints after the joints; shape (n + k, 3)."""
     G = body_placements(geom, mech, q)
-    return np.array([G[geom.joint_bodies[j][0]][:3, :3] @ geom.anchors[j] + G[geom.joint_bodies[j][0]][:3, 3]
-                     for j in range(mech.n)]).reshape(-1, 3)
+    return np.array([G[a][:3, :3] @ geom.anchors[j] + G[a][:3, 3]
+                     for j, (a, _) in enumerate(geom.joint_bodies)]).reshape(-1, 3)
 
 
 def view_direction(geom: LinkageGeometry) -> np.ndarray:

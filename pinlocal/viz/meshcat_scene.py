@@ -57,8 +57,8 @@ from ..mechanism import Mechanism
 from ..motions import MotionSet
 from ..singular_part import SingularPart
 from . import primitives as pr
-from .geometry import (LinkageGeometry, bar_radius, body_placements, joint_lines, joint_points, linkage_geometry,
-                       robot_visuals, view_direction)
+from .geometry import (LinkageGeometry, bar_radius, body_placements, drawn_points, joint_lines, joint_points,
+                       linkage_geometry, robot_visuals, view_direction)
 from .groups import MotionGroup, joint_labels, label_key, point_kind, scene_plan
 
 __all__ = ["build_scene", "scene_html", "scene_iframe", "network_references", "serve_scene", "SceneInfo"]
@@ -177,10 +177,11 @@ def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile
         c = _GROUND_COLOR if body.ground else _BODY_COLORS[i % len(_BODY_COLORS)]
         pr.bar(vis[f"{root}/{body.name}/bar_{k}"], geom.anchors[a] + off[i], geom.anchors[b] + off[i],
                r * (0.6 if body.ground else 1.0), c if color is None else color, opacity)
-    for j, joint in enumerate(mech.joints):
+    for j, joint in enumerate((*mech.joints, *mech.mimics)):      # mimic joints: coloured as their leader
         A, B = geom.joint_bodies[j]
         p, e = geom.anchors[j], geom.axes[j]
-        c = _joint_color(j, mobile, singular) if color is None else color
+        v = j if j < mech.n else mech.mimics[j - mech.n].leader
+        c = _joint_color(v, mobile, singular) if color is None else color
         node = vis[f"{root}/{geom.bodies[A].name}/joint_{joint.name}"]
         if joint.type == "prismatic":
             pr.joint_marker(node, p, e, "prismatic", r, 0.24 * geom.scale, c, opacity)
@@ -313,7 +314,7 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
         _robot_joint_marks(vis, m, geom, q0, mobile, sing, view)
     else:
         # joint points only: margin for the joint cylinders and the perspective of the tilted view
-        view = pr.fit_view(np.vstack([joint_points(m, geom, x) for x in every]), view_direction(geom), margin=1.25)
+        view = pr.fit_view(np.vstack([drawn_points(m, geom, x) for x in every]), view_direction(geom), margin=1.25)
         pr.apply_view(vis, view)
         _draw_linkage(vis, geom, m, "pinlocal/linkage", mobile, sing)
         G0 = body_placements(geom, m, q0)
@@ -434,8 +435,9 @@ def scene_iframe(mech: Mechanism, q: Sequence[float] | None = None, motions: Mot
     The page runs in its own frame, so several scenes in one notebook do not interfere.
     """
     page = scene_html(mech, q, motions, **options)
-    return (f'<iframe srcdoc="{_html.escape(page, quote=True)}" style="width:100%;height:{int(height)}px;'
-            'border:1px solid #ddd" sandbox="allow-scripts"></iframe>')
+    # inside a <div>: IPython warns ("Consider using IPython.display.IFrame") about HTML that starts with <iframe
+    return (f'<div class="pinlocal-scene"><iframe srcdoc="{_html.escape(page, quote=True)}" '
+            f'style="width:100%;height:{int(height)}px;border:1px solid #ddd" sandbox="allow-scripts"></iframe></div>')
 
 
 def serve_scene(mech: Mechanism, q: Sequence[float] | None, motions: MotionSet, decorate=None) -> None:

@@ -31,7 +31,8 @@ from ..motions import MotionSet
 from ..singular_part import SingularPart
 from . import primitives as pr
 from .plots import save_figure
-from .geometry import bar_radius, body_placements, joint_lines, joint_points, linkage_geometry, robot_visuals, view_direction
+from .geometry import (bar_radius, body_placements, drawn_points, joint_lines, joint_points, linkage_geometry,
+                       robot_visuals, view_direction)
 from .groups import joint_labels, label_key, point_kind, scene_plan
 
 __all__ = ["scene_picture", "PictureInfo"]
@@ -169,7 +170,7 @@ def scene_picture(mech: Mechanism, out: str, q: Sequence[float] | None = None, m
     robot = robot_visuals(mech)
     meshes = _Meshes(*robot) if robot is not None else None
     every = np.vstack([q0[None, :]] + [g.frames for g in groups])
-    pts = [joint_points(m, geom, x) for x in every]
+    pts = [drawn_points(m, geom, x) for x in every]
     if meshes is not None:
         pts += [meshes.triangles(x)[0].reshape(-1, 3) for x in every[:: max(1, len(every) // 8)]]
     view = pr.fit_view(np.vstack(pts), view_direction(geom))
@@ -220,9 +221,10 @@ def scene_picture(mech: Mechanism, out: str, q: Sequence[float] | None = None, m
             for j in np.flatnonzero(travel > 1e-3 * max(float(np.max(travel)), 1e-300)):
                 xy, _ = _project(paths[:, j], view)
                 ax.plot(xy[:, 0], xy[:, 1], "-", color=pr.hex_color(c), lw=1.2, zorder=3)
-        xy0, _ = _project(P0, view)
-        for j in range(m.n):
-            jc = pr.HIGHLIGHT if j in sing else (0xff8800 if j in mobile else 0x333333)
+        xy0, _ = _project(drawn_points(m, geom, q0), view)
+        for j in range(len(xy0)):                   # mimic joints (after the joints): coloured as their leader
+            v = j if j < m.n else m.mimics[j - m.n].leader
+            jc = pr.HIGHLIGHT if v in sing else (0xff8800 if v in mobile else 0x333333)
             ax.plot([xy0[j, 0]], [xy0[j, 1]], "o", ms=7, color=pr.hex_color(jc), mec="k", mew=0.5, zorder=4)
         lxy, _ = _project(where, view)
         scale = _points_per_unit(fig, ax, lo - pad, hi + pad)

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..mechanism import Mechanism
 from . import primitives as pr
-from .geometry import body_placements, joint_points, linkage_geometry, robot_visuals, view_direction
+from .geometry import body_placements, drawn_points, linkage_geometry, robot_visuals, view_direction
 from .meshcat_scene import _draw_linkage, _meshcat, _robot_copy, _robot_tracks, _visualizer, network_references
 
 __all__ = ["scan_frames", "scan_page_html", "write_scan_page"]
@@ -85,7 +85,7 @@ def _build(vis, mech: Mechanism, result, fps: int) -> list[str]:
             _robot_copy(vis, rb, vm, path, [*pr.rgb(_EVENT_COLOR), _EVENT_OPACITY]).display(
                 rb.pin_configuration(e.configuration))
     else:
-        view = pr.fit_view(np.vstack([joint_points(mech, geom, x) for x in frames]), view_direction(geom))
+        view = pr.fit_view(np.vstack([drawn_points(mech, geom, x) for x in frames]), view_direction(geom))
         pr.apply_view(vis, view)
         _draw_linkage(vis, geom, mech, "pinlocal/linkage", set(), set())
         for i, b in enumerate(geom.bodies):
