@@ -9,7 +9,9 @@
 4. the 5-bar on a straight input path tangent to its type I curve: the singular value touches zero
    between two samples (t = 4.37) without changing sign;
 5. the slider-crank with a limit on its slider: the scan stops where the path reaches it;
-6. flat 4-bar family: the critical designs p = 1 and p = 3 where the type of q0 changes.
+6. flat 4-bar family: the critical designs p = 1 and p = 3 where the type of q0 changes;
+7. a four-bar family along a crank path: Grashof's change point c* = (6 + 4 sqrt 21) / 15, where the
+   crank stops turning round.
 
 Usage: ``python examples/scan_singularities.py [OUT_DIR]`` (default: no files, only text).
 """
@@ -65,6 +67,12 @@ def run(out_dir: str | None = None) -> dict:
     r = pinlocal.scan(ff, sweep={"p": (0.55, 4.05, 8)}, show_progress=False)
     print("\n".join(r.designs.text_lines()))
     res["critical_designs"] = [c["value"] for c in r.designs.changes]
+
+    # along a path: the four-bar crank stops turning round below Grashof's change point c*
+    gf = pinlocal.load(pinlocal.model_path("grashof_four_bar_family"))
+    r = pinlocal.scan(gf, sweep={"c": (1.3, 1.9, 4), "A": (0.0, 2.5, 11)}, show_progress=False)
+    print("\n".join(r.designs.text_lines()))
+    res["grashof"] = r.designs.changes[0]["value"]
     return res
 
 

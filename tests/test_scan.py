@@ -196,3 +196,4 @@ def test_readme_scan_example_and_example_script(monkeypatch, capsys):
     assert res["critical_designs"] == pytest.approx([1.0, 3.0], abs=1e-8) and res["grid_curves"] > 0
     assert res["limit"] == pytest.approx(math.acos(37 / (28 * math.sqrt(2))) - math.pi / 4, abs=1e-9)
     assert res["touch"] == pytest.approx(4.37, abs=1e-9)
+    assert res["grashof"] == pytest.approx((6 + 4 * math.sqrt(21)) / 15, abs=1e-9)

@@ -12,7 +12,8 @@
   configuration; the local analysis is run per value (tasks) and every change of its signature
   (type, local DOF, the seed's flags, rank) between neighbours is located by bisection on the
   parameter to ``1e-9`` (relative): the critical designs.  With a joint sweep as well, each parameter
-  value is a path scan and the designs are compared by their event kinds.
+  value is a path scan, the designs are compared by their event structure, and every change is
+  located to ``1e-9`` (:mod:`pinlocal.scan.critical`).
 
 Scale out: ``workers=N`` starts a ``dask.distributed.LocalCluster`` (processes, one thread each),
 ``scheduler=ADDRESS`` connects to a running one; the cluster started here is closed at the end.
@@ -34,6 +35,7 @@ from ..mechanism import Mechanism
 from ..progress import progress
 from .tracking import Drive
 from .path import ScanEvent, ScanResult, ScanTrace, scan_path
+from .critical import design_path_scan, locate_change, signature
 
 __all__ = ["GridResult", "DesignResult", "scan_grid", "scan_design", "run_tasks"]
 
@@ -190,7 +192,10 @@ class DesignResult:
     types : tuple of str
         Type of the configuration (``analyze``) per value (``"error: ..."`` when it failed).
     changes : tuple of dict
-        ``{"value": v, "below": type, "above": type, "bracket": [lo, hi]}`` per change, ``v`` to 1e-9.
+        ``{"value": v, "below": type, "above": type, "bracket": [lo, hi]}`` per change, ``v`` to 1e-9;
+        ``lo``, ``hi`` are designs of the ``below`` and ``above`` kinds around ``v``.  Along a path the
+        kinds are event structures (:func:`pinlocal.scan.critical.signature`) and ``"method"`` says how
+        ``v`` was located (:func:`pinlocal.scan.critical.locate_change`).
     """
 
     parameter: str
@@ -303,26 +308,17 @@ def scan_design(mechanism: Mechanism, items: Sequence, *, q=None, inputs=(), out
                       trace=trace, inputs=tuple(inputs), outputs=tuple(outputs), tol=tol, designs=designs)
 
 
-def _design_path_task(mechanism: Mechanism, pname: str, value: float, joint: str, jvals: np.ndarray, q, inputs,
-                      outputs, tol: float) -> tuple:
-    m = mechanism.substituted({pname: value})
-    drive = Drive.from_table(m, [joint], jvals[:, None], where="--sweep")
-    r = scan_path(m, drive, m.configuration(q), inputs=inputs, outputs=outputs, tol=tol, analyse=False,
-                  show_progress=False)
-    return tuple(e.kinds for e in r.events), r.completed, r.events
-
-
 def _design_along_path(mechanism, pname, values, joint, *, q, inputs, outputs, tol, workers, scheduler,
                        show_progress) -> ScanResult:
-    """Each parameter value a path scan; designs compared by the kinds of their events."""
+    """Each parameter value a path scan; structure changes located by :func:`pinlocal.scan.critical.locate_change`."""
     jname, (j0, j1, Nj) = joint
     jvals = np.linspace(float(j0), float(j1), int(Nj))
-    res = run_tasks(_design_path_task, [(mechanism, pname, float(v), jname, jvals, q, inputs, outputs, tol)
-                                        for v in values], workers=workers, scheduler=scheduler, desc="designs",
+    res = run_tasks(design_path_scan, [(mechanism, pname, float(v), jname, jvals, q, inputs, outputs, tol)
+                                       for v in values], workers=workers, scheduler=scheduler, desc="designs",
                     show_progress=show_progress)
-    types = tuple(" ".join("+".join(k) or "rank drop" for k in r[0]) or "no event" for r in res)
-    changes = tuple({"value": float(0.5 * (values[k] + values[k + 1])), "below": types[k], "above": types[k + 1],
-                     "bracket": [float(values[k]), float(values[k + 1])]}
+    types = tuple(signature(r) for r in res)
+    changes = tuple(locate_change(mechanism, pname, float(values[k]), float(values[k + 1]), res[k], res[k + 1],
+                                  jname, jvals, q, inputs, outputs, tol)
                     for k in range(len(values) - 1) if types[k] != types[k + 1])
     designs = DesignResult(pname, values, types, changes)
     m0 = mechanism.substituted({pname: float(values[0])})
@@ -330,6 +326,4 @@ def _design_along_path(mechanism, pname, values, joint, *, q, inputs, outputs, t
                       np.full(len(values), np.nan), np.full(len(values), np.nan), np.zeros(len(values)))
     drive = Drive((pname, jname), (), np.column_stack([values, np.full_like(values, np.nan)]))
     return ScanResult(model=mechanism.name, drive=drive, completed=True, stopped=None, events=(), trace=trace,
-                      inputs=tuple(inputs), outputs=tuple(outputs), tol=tol, designs=designs,
-                      notes=("design sweep along a path: critical values bracketed by the sweep samples "
-                             "(not bisected)",))
+                      inputs=tuple(inputs), outputs=tuple(outputs), tol=tol, designs=designs)

@@ -58,7 +58,7 @@ def scan_text(r) -> str:
         if e.branches:
             extra = f"; forward half-branches {list(e.branches)}" + (f", continued on {e.chosen}" if e.chosen else "")
         out.append(f"  {k}: t = {e.t:.10f}  ({d})  {', '.join(e.kinds) or 'rank drop'}  [type {typ}{extra}]")
-    if r.trace.t.size:
+    if np.any(np.isfinite(r.trace.sigma_min)):      # (a design sweep along a path has no per-sample values)
         i = int(np.nanargmin(r.trace.sigma_min))
         out.append(f"smallest sigma_r/sigma_1 of J at the samples: {r.trace.sigma_min[i]:.3g} (t = {r.trace.t[i]:g})")
     if r.completed:
