@@ -188,6 +188,20 @@ def _newton(system: LoopClosure, x: np.ndarray, free: np.ndarray, lo: np.ndarray
     return x, r
 
 
+def _restricted(system: LoopClosure, x: np.ndarray, idx) -> tuple:
+    """Residual and Jacobian of ``system`` as functions of the joints ``idx`` only (the others kept at ``x``)."""
+    base = np.array(x, dtype=float)
+
+    def fun(y):
+        base[idx] = y
+        return system.residual(base)
+
+    def jac(y):
+        base[idx] = y
+        return system.jacobian(base)[:, idx]
+    return fun, jac
+
+
 def _solve(system: LoopClosure, x0: np.ndarray, free: np.ndarray, bounds, goal: float,
            deadline: float, tols: Tolerances = DEFAULT_TOLERANCES) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Newton from ``x0`` (free joints only); if it stalls, one least-squares run, then polishing."""
@@ -195,16 +209,7 @@ def _solve(system: LoopClosure, x0: np.ndarray, free: np.ndarray, bounds, goal: 
     x, r = _newton(system, x0, free, bounds[0], bounds[1], goal, tols=tols)
     if float(np.max(np.abs(r))) <= goal:
         return x, r
-    base = x0.copy()
-
-    def fun(y):
-        base[free] = y
-        return system.residual(base)
-
-    def jac(y):
-        base[free] = y
-        return system.jacobian(base)[:, free]
-
+    fun, jac = _restricted(system, x0, free)
     y0 = x0[free]
     lo, hi = bounds
     boxed = np.isfinite(lo).any() or np.isfinite(hi).any()
@@ -239,16 +244,7 @@ def _alone(system: LoopClosure, l: int, x: np.ndarray, rng: np.random.Generator,
     one = LoopClosure(replace(m, loops=(m.loops[l],), mimics=m.mimics), np.zeros(m.n))
     joints = sorted(set(m.loops[l].joints))
     best = np.inf
-    base = x.copy()
-
-    def fun(y):
-        base[joints] = y
-        return one.residual(base)
-
-    def jac(y):
-        base[joints] = y
-        return one.jacobian(base)[:, joints]
-
+    fun, jac = _restricted(one, x, joints)
     for k in range(starts):
         start = x.copy()
         if k:

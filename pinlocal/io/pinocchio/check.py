@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -110,7 +110,6 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
     Deviations are absolute; ``ok`` compares them with ``tol * scale`` (default
     ``tol`` 1e-9, scale the largest reference screw entry, at least 1).
     """
-    pin = _pin()
     tol = 1e-9 if tol is None else float(tol)
     m = mech.substituted() if mech.parameters else mech
     Y = m.screw_array()
@@ -125,67 +124,80 @@ def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] 
                 worst[2] = what
 
     if isinstance(m.robot, RobotModel):
-        robot = m.robot
-        model = robot.model
-        data = model.createData()
-        for s, qq in enumerate(qs):
-            pq = robot.pin_configuration(qq)
-            pin.computeJointJacobians(model, data, pq)
-            pin.updateFramePlacements(model, data)
-            Sw = world_screws(m, qq)
-            pincol: dict[int, np.ndarray] = {}
-            for i, (jm, c) in enumerate(zip(robot.joint_map, robot.velocity_columns())):
-                if c is not None:
-                    pincol[i] = world_jacobian(model, data, jm.pin_joint)[:, c]
-            span = robot.chart_spans()      # joints whose variables are not Pinocchio's: same screws, other basis
-            mcols = _pin_mimic_columns(m, data)
-            cols: dict[int, np.ndarray] = {}
-            for i in pincol:
-                if i in span:
-                    B = np.stack([pincol[k] for k in span[i] if k in pincol], 1)
-                    pcol = B @ np.linalg.lstsq(B, Sw[i], rcond=None)[0]
-                else:
-                    pcol = pincol[i]
-                cols[i] = pcol
-                note(0, float(np.max(np.abs(Sw[i] - pcol))), f"sample {s}, joint '{m.joints[i].name}'")
-            for l, (loop, c) in enumerate(zip(m.loops, robot.closures)):
-                oMA = _homog(data.oMi[c.joint1]) @ c.placement1
-                oMB = _homog(data.oMi[c.joint2]) @ c.placement2
-                PA = oMA @ inverse_transform(c.world_A0)
-                LS = m.loop_screws(l, qq)
-                for k, (j, sg) in enumerate(zip(loop.joints, loop.signs)):
-                    mk = loop.mimic[k] if loop.mimic else -1
-                    ref = cols.get(j, Sw[j]) if mk < 0 else float(m.mimics[mk].multiplier) * mcols[mk]
-                    note(0, float(np.max(np.abs(sg * (Ad(PA) @ LS[k]) - ref))),
-                         f"sample {s}, loop '{loop.name}', joint '{m.joints[j].name}'")
-                f = m.loop_transform(l, qq)
-                rel_pin = inverse_transform(oMA) @ oMB
-                rel_ours = inverse_transform(c.world_A0) @ f @ c.world_A0
-                if c.kind == "3d":
-                    dev = float(np.max(np.abs(rel_ours[:3, 3] - rel_pin[:3, 3])))
-                else:
-                    dev = float(np.max(np.abs(rel_ours - rel_pin)))
-                note(1, dev, f"sample {s}, loop '{loop.name}' residual")
+        _check_robot(m, qs, note)
         mode = "robot"
     else:
-        chains = build_pinocchio_model(m)
-        model = chains.model
-        data = model.createData()
-        for s, qq in enumerate(qs):
-            pq = chains.pin_configuration(qq)
-            pin.computeJointJacobians(model, data, pq)
-            pin.updateFramePlacements(model, data)
-            for l, loop in enumerate(m.loops):
-                LS = m.loop_screws(l, qq)
-                for k, jid in enumerate(chains.chains[l]):
-                    pcol = world_jacobian(model, data, jid)[:, model.joints[jid].idx_v]
-                    note(0, float(np.max(np.abs(LS[k] - pcol))),
-                         f"sample {s}, loop '{loop.name}', position {k + 1}")
-                f = m.loop_transform(l, qq)
-                note(1, float(np.max(np.abs(f - _homog(data.oMf[chains.end_frames[l]])))),
-                     f"sample {s}, loop '{loop.name}' residual")
+        _check_chains(m, qs, note)
         mode = "screw chains"
     return CheckResult(mech.source or mech.name, len(qs), worst[0], worst[1], scale, tol, worst[2], mode)
+
+
+def _kinematics(model, data, pq: np.ndarray) -> None:
+    """Pinocchio's joint Jacobians and frame placements at its configuration ``pq`` (into ``data``)."""
+    pin = _pin()
+    pin.computeJointJacobians(model, data, pq)
+    pin.updateFramePlacements(model, data)
+
+
+def _check_robot(m: Mechanism, qs: Sequence[np.ndarray], note: Callable[[int, float, str], None]) -> None:
+    """:func:`check` for a robot: world screws, loop screws and loop transforms against its ``pin.Model``."""
+    robot = m.robot
+    model = robot.model
+    data = model.createData()
+    for s, qq in enumerate(qs):
+        _kinematics(model, data, robot.pin_configuration(qq))
+        Sw = world_screws(m, qq)
+        pincol: dict[int, np.ndarray] = {}
+        for i, (jm, c) in enumerate(zip(robot.joint_map, robot.velocity_columns())):
+            if c is not None:
+                pincol[i] = world_jacobian(model, data, jm.pin_joint)[:, c]
+        span = robot.chart_spans()      # joints whose variables are not Pinocchio's: same screws, other basis
+        mcols = _pin_mimic_columns(m, data)
+        cols: dict[int, np.ndarray] = {}
+        for i in pincol:
+            if i in span:
+                B = np.stack([pincol[k] for k in span[i] if k in pincol], 1)
+                pcol = B @ np.linalg.lstsq(B, Sw[i], rcond=None)[0]
+            else:
+                pcol = pincol[i]
+            cols[i] = pcol
+            note(0, float(np.max(np.abs(Sw[i] - pcol))), f"sample {s}, joint '{m.joints[i].name}'")
+        for l, (loop, c) in enumerate(zip(m.loops, robot.closures)):
+            oMA = _homog(data.oMi[c.joint1]) @ c.placement1
+            oMB = _homog(data.oMi[c.joint2]) @ c.placement2
+            PA = oMA @ inverse_transform(c.world_A0)
+            LS = m.loop_screws(l, qq)
+            for k, (j, sg) in enumerate(zip(loop.joints, loop.signs)):
+                mk = loop.mimic[k] if loop.mimic else -1
+                ref = cols.get(j, Sw[j]) if mk < 0 else float(m.mimics[mk].multiplier) * mcols[mk]
+                note(0, float(np.max(np.abs(sg * (Ad(PA) @ LS[k]) - ref))),
+                     f"sample {s}, loop '{loop.name}', joint '{m.joints[j].name}'")
+            f = m.loop_transform(l, qq)
+            rel_pin = inverse_transform(oMA) @ oMB
+            rel_ours = inverse_transform(c.world_A0) @ f @ c.world_A0
+            if c.kind == "3d":
+                dev = float(np.max(np.abs(rel_ours[:3, 3] - rel_pin[:3, 3])))
+            else:
+                dev = float(np.max(np.abs(rel_ours - rel_pin)))
+            note(1, dev, f"sample {s}, loop '{loop.name}' residual")
+
+
+def _check_chains(m: Mechanism, qs: Sequence[np.ndarray], note: Callable[[int, float, str], None]) -> None:
+    """:func:`check` for a screw model: loop screws and transforms against :func:`build_pinocchio_model`'s chains."""
+    chains = build_pinocchio_model(m)
+    model = chains.model
+    data = model.createData()
+    for s, qq in enumerate(qs):
+        _kinematics(model, data, chains.pin_configuration(qq))
+        for l, loop in enumerate(m.loops):
+            LS = m.loop_screws(l, qq)
+            for k, jid in enumerate(chains.chains[l]):
+                pcol = world_jacobian(model, data, jid)[:, model.joints[jid].idx_v]
+                note(0, float(np.max(np.abs(LS[k] - pcol))),
+                     f"sample {s}, loop '{loop.name}', position {k + 1}")
+            f = m.loop_transform(l, qq)
+            note(1, float(np.max(np.abs(f - _homog(data.oMf[chains.end_frames[l]])))),
+                 f"sample {s}, loop '{loop.name}' residual")
 
 
 def _pin_mimic_columns(mech: Mechanism, data) -> list[np.ndarray]:
