@@ -213,5 +213,11 @@ def test_drawing_includes_the_mimic_joint(tmp_path):
         q = np.array([t, -t, t])
         np.testing.assert_allclose(drawn_points(m, g, q), joint_points(ext, ge, np.append(q, -t)), atol=1e-12)
         assert joint_points(m, g, q).shape == (3, 3)
+    from pinlocal.viz.groups import joint_labels
+    P = drawn_points(m, g, np.zeros(3))
+    texts = [t for _, t in joint_labels(P, ["1", "2", "3", "4"], {0, 1, 2}, 1e-9, 3)]
+    assert sorted(texts) == ["1*, 3*", "2*", "4"]        # the mimic joint is labelled, never starred
+    long = [f"a_long_joint_name_{k}" for k in range(4)]
+    assert sorted(t for _, t in joint_labels(P, long, set(), 1e-9, 3)) == ["x1,x3", "x2"]   # x4 would lie
     out = tmp_path / "fb.png"
     assert main(["show", str(p), "--png", str(out)]) == 0 and out.stat().st_size > 0

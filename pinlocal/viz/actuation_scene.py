@@ -25,7 +25,7 @@ from ..actuation import resolve_outputs
 from ..bodies import body_motion, body_twist_jacobian, has_bodies, rebased
 from ..mechanism import Mechanism
 from . import primitives as pr
-from .geometry import bar_radius, joint_points, linkage_geometry
+from .geometry import bar_radius, drawn_points, linkage_geometry
 
 __all__ = ["draw_actuation", "actuation_legend"]
 
@@ -56,7 +56,7 @@ def _arrows(vis, root: str, mech: Mechanism, q0: np.ndarray, x: np.ndarray, P: n
     if not has_bodies(mech):
         return 0
     items = []
-    for j, jt in enumerate(mech.joints):
+    for j, jt in enumerate((*mech.joints, *mech.mimics)):      # P: drawn points, mimic joints after the joints
         V = body_twist_jacobian(mech, jt.bodies[1], q0) @ x
         items.append((jt.bodies[1], P[j], V[3:] + np.cross(V[:3], P[j])))
     top = max((float(np.linalg.norm(v)) for _, _, v in items), default=0.0)
@@ -86,7 +86,7 @@ def draw_actuation(vis, mech: Mechanism, q: Sequence[float] | None, act, view) -
     m = mech.substituted() if mech.parameters else mech
     q0 = m.configuration(q)
     geom = linkage_geometry(m)
-    P = joint_points(m, geom, q0)
+    P = drawn_points(m, geom, q0)                        # the joints, then the mimic joints
     robot = getattr(m.robot, "closures", None) is not None
     r = 0.03 * view.radius if robot else bar_radius(geom)
     size = 2.0 * view.radius if robot else geom.scale
@@ -101,7 +101,7 @@ def draw_actuation(vis, mech: Mechanism, q: Sequence[float] | None, act, view) -
         pr.joint_marker(vis[f"{root}/inputs/{nm}"], P[j], e / np.linalg.norm(e), kind, 2.6 * r, 6 * r,
                         INPUT_COLOR, 0.45)
     for o in resolve_outputs(m, list(act.outputs)):
-        js = [j for j, jt in enumerate(m.joints) if o.body in (jt.bodies or ())]
+        js = [j for j, jt in enumerate((*m.joints, *m.mimics)) if o.body in (jt.bodies or ())]
         anchor = P[js].mean(axis=0) if js else np.zeros(3)
         pr.frame_axes(vis[f"{root}/outputs/{o.name}"], _output_placement(m, o.name, o.body, q0, anchor), 0.15 * size)
     drawn = {}

@@ -170,15 +170,22 @@ def label_key(names) -> str:
     return "" if _short(names) else "labels: " + ", ".join(f"x{i + 1} = {nm}" for i, nm in enumerate(names))
 
 
-def joint_labels(points: np.ndarray, names, mobile: set, tol: float) -> list[tuple[list[int], str]]:
+def joint_labels(points: np.ndarray, names, mobile: set, tol: float,
+                 n: int | None = None) -> list[tuple[list[int], str]]:
     """One label per place: joints closer than ``tol`` share it (``"1*, 3*"``; ``*``: in supp ker J).
 
     Short joint names label the joints; long ones (robots) are replaced by the
     joint variables ``x_i`` (see :func:`label_key`), so that labels stay small.
+    ``points`` and ``names`` may go on past the ``n`` joint variables with the
+    mimic joints (drawn joints, :func:`pinlocal.viz.geometry.drawn_points`):
+    they are labelled by their names when names are short, else not at all.
     """
     short = _short(names)
+    n = len(points) if n is None else n
     out: list[list[int]] = []
     for j, p in enumerate(points):
+        if j >= n and not short:
+            continue
         for js in out:
             if np.linalg.norm(points[js[0]] - p) <= tol:
                 js.append(j)

@@ -196,8 +196,8 @@ def _draw_linkage(vis, geom: LinkageGeometry, mech: Mechanism, root: str, mobile
 # --------------------------------------------------------------------------
 
 def _draw_labels(vis, points: np.ndarray, names: Sequence[str], mobile: set[int], view: pr.View,
-                 height: float, clearance: float) -> list[tuple[list[int], str, np.ndarray]]:
-    groups = joint_labels(points, names, mobile, 1e-6 * max(view.radius, 1e-12))
+                 height: float, clearance: float, n: int | None = None) -> list[tuple[list[int], str, np.ndarray]]:
+    groups = joint_labels(points, names, mobile, 1e-6 * max(view.radius, 1e-12), n)
     anchors = np.array([points[js[0]] for js, _ in groups]).reshape(-1, 3)
     where = pr.place_labels(anchors, [t for _, t in groups], view.right, view.up, height, obstacles=points,
                             clearance=clearance)
@@ -326,7 +326,8 @@ def build_scene(vis, mech: Mechanism, q: Sequence[float] | None = None, motions:
                 vis[f"{path}/{b.name}"].set_transform(G0[i])
                 pr.track(anim, vis, f"{path}/{b.name}", [body_placements(geom, m, x)[i] for x in g.frames])
     marker = 1.7 * bar_radius(geom) if robot is None else 0.03 * view.radius
-    _draw_labels(vis, joint_points(m, geom, q0), m.joint_names, mobile, view, 0.07 * view.radius, marker)
+    _draw_labels(vis, drawn_points(m, geom, q0), m.joint_names + [mi.name for mi in m.mimics], mobile, view,
+                 0.07 * view.radius, marker, m.n)
     for path in paths[1:]:
         vis[path].set_property("visible", False)
     if groups:

@@ -184,12 +184,13 @@ def scene_picture(mech: Mechanism, out: str, q: Sequence[float] | None = None, m
     rows_n = (k + cols_n - 1) // cols_n
     fig, axes = plt.subplots(rows_n, cols_n, figsize=(max(4.6 * cols_n, 7.0), 4.4 * rows_n + 0.9), dpi=dpi,
                              squeeze=False)
-    P0 = joint_points(m, geom, q0)
     allxy = _project(np.vstack(pts), view)[0]
     lo, hi = allxy.min(axis=0), allxy.max(axis=0)
     pad = 0.08 * max(float(np.max(hi - lo)), 1e-12)
     lab_h = 0.055 * max(float(np.max(hi - lo)), 1e-12)
-    label_groups = joint_labels(P0, m.joint_names, mobile, 1e-6 * max(view.radius, 1e-12))
+    P0 = drawn_points(m, geom, q0)                   # the joints, then the mimic joints (labelled when short)
+    label_groups = joint_labels(P0, m.joint_names + [mi.name for mi in m.mimics], mobile,
+                                1e-6 * max(view.radius, 1e-12), m.n)
     anchors = np.array([P0[js[0]] for js, _ in label_groups]).reshape(-1, 3)
     marker = 1.7 * bar_radius(geom) if meshes is None else 0.03 * view.radius
     where = pr.place_labels(anchors, [t for _, t in label_groups], view.right, view.up, lab_h, obstacles=P0,
