@@ -128,9 +128,17 @@ def test_definite_degenerate_quadratic_parts(exact):
 
 @pytest.mark.parametrize("exact", [True, False])
 def test_undecided_degenerate_quadratic_parts_are_refused(exact):
-    # y^2 = x^4 + z^4: y = +-(x^4 + z^4)^(1/2), one piece or two tangent sheets is not decided by the signs
+    # y^2 = x^4 + z^4: y = +-(x^4 + z^4)^(1/2); x^4 + z^4 is not a real square, so g is irreducible: one
+    # non-smooth piece (decided for exact forms by factoring over Q; floats cannot tell a square: refused)
+    if exact:
+        g, _ = _germ(lambda x, y, z, w: y ** 2 - x ** 4 - z ** 4, 3, exact)
+        assert (g.local_dimension, germ_components(g)) == (2, [{"dimension": 2, "smooth": False}])
+    else:
+        with pytest.raises(UnsupportedError, match="one sign only"):
+            _germ(lambda x, y, z, w: y ** 2 - x ** 4 - z ** 4, 3, exact)
+    # y^2 = (x^2 + z^2)^2: two tangent sheets y = +-(x^2 + z^2) through the order; a square: refused
     with pytest.raises(UnsupportedError, match="one sign only"):
-        _germ(lambda x, y, z, w: y ** 2 - x ** 4 - z ** 4, 3, exact)
+        _germ(lambda x, y, z, w: y ** 2 - (x ** 2 + z ** 2) ** 2, 3, exact)
     # y^2 + x^2 z^2: h semidefinite with real zeros (two lines here; higher terms could change it)
     with pytest.raises(UnsupportedError, match="semidefinite"):
         _germ(lambda x, y, z, w: y ** 2 + x ** 2 * z ** 2, 3, exact)
@@ -188,3 +196,32 @@ def test_cusp_linkage_with_a_doubled_joint_is_cusp_times_a_line(tmp_path):
     a = analyze(pinlocal.load(str(f)), with_strata=False)
     assert (a.rank, a.max_rank, a.local_dof, a.type) == (8, 9, 2, "singular")
     assert a.components == [{"dimension": 2, "smooth": False}] and a.singularity.cspace is True
+
+
+def _collinear_5r_doubled(tmp_path, xs):
+    """A planar 5R loop with collinear joints at ``x = xs`` plus a joint K coaxial with J2, in series after it."""
+    text = 'name = "collinear 5R with a doubled joint"\n\n'
+    for i, x in enumerate(xs):
+        text += f'[[joint]]\nname = "J{i}"\naxis = [0, 0, 1]\npoint = [{x}, 0, 0]\n\n'
+    text += f'[[joint]]\nname = "K"\naxis = [0, 0, 1]\npoint = [{xs[2]}, 0, 0]\n\n'
+    text += '[[loop]]\nname = "L"\njoints = ["J0", "J1", "J2", "K", "J3", "J4"]\n'
+    f = tmp_path / "five.toml"
+    f.write_text(text)
+    return pinlocal.load(str(f))
+
+
+def test_collinear_5r_with_a_doubled_joint(tmp_path):
+    # hand-derived: only q_J2 + q_K matters, so V' = V x R with V the germ of the collinear 5R (d = 3):
+    # stretched (0, 1, 3, 4, 7): V = {q0} (Morse, definite) -> V' = the line q_J2 = -q_K = t (smooth, DOF 1);
+    # folded (0, 2, 1, 4, 3): V = a quadric cone (Morse, indefinite) -> V' = cone x line, one non-smooth 3-fold.
+    # The coupled d = 4 germ goes through the splitting lemma (quadratic part of rank 3 < 4).
+    a = analyze(_collinear_5r_doubled(tmp_path, [0, 1, 3, 4, 7]), with_strata=False)
+    assert (a.rank, a.local_dof, a.type, a.components) == (2, 1, "regular", [{"dimension": 1, "smooth": True}])
+    line = np.zeros(6)
+    line[2], line[5] = 1.0, -1.0
+    for b in a.branches:
+        assert abs(abs(b.tangent @ line) / np.linalg.norm(line) - 1.0) < 1e-9
+    assert a.confirmed is True
+    a = analyze(_collinear_5r_doubled(tmp_path, [0, 2, 1, 4, 3]), with_strata=False)
+    assert (a.rank, a.local_dof, a.type, a.components) == (2, 3, "singular", [{"dimension": 3, "smooth": False}])
+    assert a.singularity.cspace is True

@@ -26,7 +26,8 @@ The real germ is then decided by these facts (``H`` the lowest form of ``h``, de
 3. ``Q`` definite and ``H`` definite of the sign of ``Q``: ``{0}`` (isolated).
 
 Anything else is refused with what is undecided (``H`` semidefinite with real zeros, or ``Q = c y^2``
-with ``-h`` possibly a square: two tangent sheets or one piece).
+with ``-h`` of one sign and possibly a square: two tangent sheets or one piece; for exact forms a lowest
+form that is not a real square, :func:`_real_square`, decides one piece).
 """
 from __future__ import annotations
 
@@ -171,6 +172,17 @@ def _signs(H: dict, dz: int, exact: bool, tols: Tolerances, samples: int = 64) -
     return pos, neg
 
 
+def _real_square(H: dict, dz: int) -> bool:
+    """Is the exact form ``+-H`` the square of a real polynomial?  Over ``Q``: ``H = c prod f_i^m_i`` with
+    ``f_i`` irreducible (hence squarefree over ``C``), a real square iff every ``m_i`` is even (either sign
+    of ``c`` is allowed: the caller asks about ``-sign(Q) h``)."""
+    import sympy as sp
+    zs = sp.symbols(f"z1:{dz + 1}")
+    expr = sum(sp.Rational(int(c.p), int(c.q)) * sp.Mul(*[x ** k for x, k in zip(zs, m)]) for m, c in H.items())
+    _, facs = sp.factor_list(sp.expand(expr), *zs)
+    return all(mult % 2 == 0 for _, mult in facs)
+
+
 def _definite(H: dict, dz: int, p: int, exact: bool, tols: Tolerances) -> bool:
     """The form ``H`` (degree ``p``, of one sign at the samples) has no real zero but 0."""
     if dz == 1:
@@ -235,6 +247,11 @@ def splitting_lemma(e: dict, d: int, order: int, exact: bool, tols: Tolerances) 
         return _hypersurface_piece(d, order, dz, [(1, d), (2, dz)], notes=(
             f"splitting lemma g ~ Q(y) + h(z) (Q definite of rank {k}, h of order {p} taking the opposite sign): "
             f"V is one non-smooth piece of dimension {d - 1}; the cone sequence K^i is given through i = 2 only",))
+    if opposite and exact and not _real_square(H, dz):
+        # Q = c y^2 and -h not a square (its lowest form is not): g is irreducible (fact 1)
+        return _hypersurface_piece(d, order, dz, [(1, d), (2, dz)], notes=(
+            f"splitting lemma g ~ Q(y) + h(z) (Q of rank 1, h of order {p} of one sign, not minus a square): V is "
+            f"one non-smooth piece of dimension {d - 1}; the cone sequence K^i is given through i = 2 only",))
     if opposite:
         raise UnsupportedError(f"{what} whose lowest form takes one sign only: V may be two tangent smooth "
                                "sheets or one non-smooth piece; not decided")
