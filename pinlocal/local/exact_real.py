@@ -34,7 +34,12 @@ from __future__ import annotations
 
 from typing import Sequence
 
-__all__ = ["no_common_real_zero", "exact_isolated", "real_projective_zeros"]
+__all__ = ["no_common_real_zero", "exact_isolated", "real_projective_zeros", "bezout", "MAX_BEZOUT"]
+
+# cost cap of the chart eliminations: the Bezout number bounds the number of complex zeros D; beyond
+# 32 (about 5 s for d = 6 quadrics, growing like D^3, docs/benchmarks.md) the callers fall back to the
+# numerical search of germ_numeric, as for floating models
+MAX_BEZOUT = 32
 
 
 def _expr(form: dict, xs) -> object:
@@ -52,7 +57,8 @@ def _expr(form: dict, xs) -> object:
 def no_common_real_zero(forms: Sequence[dict], d: int) -> bool | None:
     """``True`` when the exact homogeneous ``forms`` (``{exponents: fmpq}``) have no common real zero but 0.
 
-    ``None``: not decided by this procedure (module docstring).
+    ``None``: not decided by this procedure (module docstring), or the chart eliminations would cost too
+    much (:func:`bezout` above :data:`MAX_BEZOUT`).
 
     Examples
     --------
@@ -70,6 +76,8 @@ def no_common_real_zero(forms: Sequence[dict], d: int) -> bool | None:
     G = sp.groebner(polys, *xs, order="grevlex")
     if G.exprs == [1] or G.is_zero_dimensional:
         return True
+    if bezout(forms, d) > MAX_BEZOUT:
+        return None                                    # the chart eliminations would be too costly
     for i in range(d):
         sub = {xs[k]: 0 for k in range(i)}
         sub[xs[i]] = 1
@@ -85,16 +93,26 @@ def no_common_real_zero(forms: Sequence[dict], d: int) -> bool | None:
     return True
 
 
+def bezout(forms: Sequence[dict], d: int) -> int:
+    """Product of the ``d - 1`` largest degrees: a bound on the number of projective zeros when finite."""
+    degs = sorted((min(sum(m) for m in f) for f in forms if f), reverse=True)[:d - 1]
+    out = 1
+    for k in degs:
+        out *= k
+    return out
+
+
 def _chart_has_no_real_point(chart: list, rest: Sequence) -> bool:
     """Zero-dimensional chart ideal whose eliminant in some variable has no real root (module docstring)."""
     import sympy as sp
     for v in reversed(rest):
         order = [x for x in rest if x != v] + [v]
-        Gc = sp.groebner(chart, *order, order="lex")
-        if Gc.exprs == [1]:
+        Gd = sp.groebner(chart, *order, order="grevlex")
+        if Gd.exprs == [1]:
             return True
-        if not Gc.is_zero_dimensional:
+        if not Gd.is_zero_dimensional:
             return False
+        Gc = Gd.fglm("lex")                # lex directly is far slower (minutes for d = 4 cubics)
         last = [p for p in Gc.exprs if p.free_symbols <= {v}]
         if last and sp.Poly(last[0], v).count_roots() == 0:
             return True

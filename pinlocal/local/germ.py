@@ -16,18 +16,13 @@ from ..linalg import numerical_rank, pivots as _pivots, rref_pivots as _rref_piv
 from ..rings import (FSeriesRing, QSeriesRing, compose_terms, export, float_coeff_matrix, is_zero,
                      linear_combination, poly_dict, to_fmpq)
 from ..tolerances import Tolerances
-from .exact_real import exact_isolated, real_projective_zeros
+from .exact_real import MAX_BEZOUT, bezout, exact_isolated, real_projective_zeros
 from .germ_numeric import _germ_high, curves_through
 from .germ_types import ConeLine, Germ, HalfBranch, _series_mul
 from .puiseux import _germ2
 from .splitting import SplitGerm, obstruction_note, split_germ
 
 __all__ = ["germ"]
-
-# cost cap of the exact tangent directions (exact_real.real_projective_zeros): the Bezout number of the
-# lowest forms bounds the number of complex zeros D; beyond 32 (about 5 s for d = 6 quadrics, growing like
-# D^3, docs/benchmarks.md) the numerical search of germ_numeric is used, as for floating models
-_EXACT_ZEROS_MAX_BEZOUT = 32
 
 
 def _as_dicts(equations: Sequence[Any], d: int, order: int, exact: bool) -> list[dict]:
@@ -132,8 +127,7 @@ def _germ(eqs: list[dict], d: int, order: int, exact: bool, tols: Tolerances) ->
         if iso is not None:
             return iso
         lows = [{m: c for m, c in e.items() if sum(m) == min(sum(k) for k in e)} for e in eqs]
-        degrees = sorted((min(sum(k) for k in e) for e in eqs), reverse=True)[:d - 1]
-        if int(np.prod(degrees)) <= _EXACT_ZEROS_MAX_BEZOUT:
+        if bezout(lows, d) <= MAX_BEZOUT:
             zeros = real_projective_zeros(lows, d)
             if zeros is not None:      # every real tangent direction, exactly: the curves through them
                 return curves_through(eqs, zeros, d, order, m_min, tols)
