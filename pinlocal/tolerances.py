@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-__all__ = ["Tolerances", "DEFAULT_TOLERANCES", "DEFAULT_TOL"]
+__all__ = ["Tolerances", "DEFAULT_TOLERANCES", "DEFAULT_TOL", "attribute_docs"]
 
 
 @dataclass(frozen=True)
@@ -33,9 +33,9 @@ class Tolerances:
     Attributes
     ----------
     rank : float
-        Singular values ``<= rank * s_max`` are zero (rank of ``J``, of linear parts, of blocks).
+        Singular values ``<= rank * s_max`` are zero (rank of ``J``, of linear parts, of blocks; ``--tol``).
     zero : float
-        A series coefficient ``<= zero *`` (size of the terms of the same degree) is zero.
+        A series coefficient ``<= zero *`` (size of the terms of the same degree) is zero (``--tol``).
     noise_floor : float
         The size of a degree is at least ``noise_floor *`` the largest degree size when
         coefficients are cleaned (a degree whose terms all cancel is not its own reference).
@@ -49,7 +49,8 @@ class Tolerances:
         The same for the numerical roots of an irreducible rational factor of degree ``>= 2``.
     membership : float
         A branch satisfies another equation when its coefficients are ``<= membership *`` their
-        cancellation-free bound.
+        cancellation-free bound; a floating factorisation or linear system is consistent within
+        this (relative).
     isolated : float
         ``d >= 3``: the lowest forms have no common real zero on the unit sphere when the minimum
         of ``sum G_j^2`` (forms scaled to unit largest coefficient) exceeds this.
@@ -112,13 +113,14 @@ class Tolerances:
         Assembly: a loop whose best residual with only its own joints moving exceeds
         ``unclosable *`` the closure goal cannot close (restarts stop; the error says so).
     snap : float
-        Pinocchio reader: screw entries below ``snap *`` the largest entry are rounding noise of
+        Pinocchio (URDF, MJCF) reader: screw entries below ``snap *`` the largest entry are rounding noise of
         the placements and set to zero (so axis-aligned models stay exact).
     spherical_axes : float
         Pinocchio reader: three revolute joints in a row form a spherical joint only when the
-        smallest singular value of their unit axes exceeds this (independent axes)...
+        smallest singular value of their unit axes exceeds this (independent axes).
     concurrent_axes : float
-        ...and their axes meet in one point to ``concurrent_axes * max(1, largest screw entry)``.
+        Pinocchio reader: the axes of such a triple must meet in one point to
+        ``concurrent_axes * max(1, largest screw entry)``.
     """
 
     rank: float = 1e-9
@@ -180,3 +182,21 @@ class Tolerances:
 
 DEFAULT_TOLERANCES = Tolerances()
 DEFAULT_TOL = DEFAULT_TOLERANCES.rank      # the historical name of the default relative tolerance
+
+
+def attribute_docs() -> dict[str, str]:
+    """``{field: description}`` from the Attributes section of :class:`Tolerances` (one line each, Markdown quotes).
+
+    The one description of every field: docs/json.md's ``tolerances.*`` rows are this text
+    (tests/test_json_docs.py checks it), so a new field is documented once, here.
+    """
+    doc = Tolerances.__doc__.split("Attributes\n    ----------\n", 1)[1]
+    out: dict[str, str] = {}
+    name = None
+    for line in doc.splitlines():
+        if line.startswith("    ") and not line.startswith("        ") and " : " in line:
+            name = line.strip().split(" : ")[0]
+            out[name] = ""
+        elif name is not None and line.strip():
+            out[name] = (out[name] + " " + line.strip()).strip()
+    return {k: v.replace("``", "`") for k, v in out.items()}

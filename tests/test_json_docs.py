@@ -131,3 +131,12 @@ def test_scan_events_carry_complete_analyze_documents(capsys):
     top = {k for k in tables["analyze"] if "." not in k}
     for e in doc["events"]:
         assert top <= set(e["analysis"]), sorted(top - set(e["analysis"]))
+
+
+def test_tolerance_rows_are_the_tolerances_docstring():
+    """Each tolerance is described once, in :class:`pinlocal.tolerances.Tolerances`; docs/json.md shows that text."""
+    from pinlocal.tolerances import attribute_docs
+    with open(DOC, encoding="utf-8") as fh:
+        rows = [l for l in fh.read().splitlines() if l.startswith("| `tolerances.")]
+    want = [f"| `tolerances.{k}` | number | {v} |" for k, v in attribute_docs().items()]
+    assert rows == want, "docs/json.md's tolerances rows should read:\n" + "\n".join(want)
