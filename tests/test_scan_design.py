@@ -10,6 +10,7 @@ import pytest
 import pinlocal
 from pinlocal.cli import main
 from pinlocal.scan.api import scan
+from pinlocal.scan.report import scan_text
 
 
 def test_grashof_change_point_along_a_crank_path(capsys):
@@ -47,3 +48,6 @@ def test_event_leaving_the_path_end_by_bisection(tmp_path):
     assert (ch["below"], ch["above"]) == ("type_I", "no event") and "bisection" in ch["method"]
     lo, hi = ch["bracket"]
     assert hi - lo < 1e-9 and lo <= math.tan(0.6) + 1e-12 and hi >= math.tan(0.6) - 1e-12
+    text = scan_text(r).splitlines()
+    assert "  h = 0.5: type_I" in text and "  h = 0.9: no event" in text
+    assert not any(line.startswith(("no singular configuration", "path completed")) for line in text)

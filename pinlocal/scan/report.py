@@ -45,11 +45,15 @@ def scan_text(r) -> str:
     """Readable summary: drive, reach, events with their kinds and type, stop reason."""
     out = [f"{r.model}: scan of {', '.join(r.drive.names)} over {r.samples} samples "
            f"(inputs {', '.join(r.inputs) or '-'}; outputs {', '.join(r.outputs) or '-'}; rank tolerance {r.tol:.1e})"]
+    # a design sweep along a path: one path scan per value, summarised by its events' kinds
+    along = r.designs is not None and not np.any(np.isfinite(r.trace.sigma_min))
     if r.designs is not None:
         out.extend(r.designs.text_lines())
+    if along:
+        out.extend(f"  {r.designs.parameter} = {v:.10g}: {t}" for v, t in zip(r.designs.values, r.designs.types))
     if r.grid is not None:
         out.extend(r.grid.text_lines())
-    if not r.events:
+    if not r.events and not along:
         out.append("no singular configuration found" + ("" if r.completed else " before the scan stopped"))
     for k, e in enumerate(r.events, 1):
         d = ", ".join(f"{nm}={v:+.9g}" for nm, v in zip(r.drive.names, np.atleast_1d(e.drive)))
@@ -61,7 +65,9 @@ def scan_text(r) -> str:
     if np.any(np.isfinite(r.trace.sigma_min)):      # (a design sweep along a path has no per-sample values)
         i = int(np.nanargmin(r.trace.sigma_min))
         out.append(f"smallest sigma_r/sigma_1 of J at the samples: {r.trace.sigma_min[i]:.3g} (t = {r.trace.t[i]:g})")
-    if r.completed:
+    if along:
+        out.append("every design scanned along the path (events per value above)")
+    elif r.completed:
         out.append("path completed")
     else:
         out.append(f"stopped at t = {r.stopped['t']:.10f}: {r.stopped['reason']}")
