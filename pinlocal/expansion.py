@@ -71,7 +71,7 @@ class LoopSeries:
 
 
 def expand_loop(screws: Sequence[Sequence[Any]], variables: Sequence[Any], order: int,
-                zero: Any, screw_order: int | None = None) -> LoopSeries:
+                zero: Any, screw_order: int | None = None, exact: bool = False) -> LoopSeries:
     """Differentials of ``f = prod exp(x_j hat Z_j)`` at ``x = 0`` up to ``order`` (eqs. dSk, hk, dkf, dkfinv).
 
     Parameters
@@ -87,6 +87,9 @@ def expand_loop(screws: Sequence[Sequence[Any]], variables: Sequence[Any], order
     screw_order : int, optional
         Highest differential of the screws to keep (default ``order - 1``,
         which is what ``f`` needs; minors need ``order``).
+    exact : bool
+        The ring's arithmetic is exact (any order of operations gives the same result): then
+        ``d^k f^-1`` is accumulated without keeping the products (:func:`_next_inverse`).
 
     Returns
     -------
@@ -105,56 +108,74 @@ def expand_loop(screws: Sequence[Sequence[Any]], variables: Sequence[Any], order
         raise ValueError("order must be at least 1")
     m = len(screws)
     smax = order - 1 if screw_order is None else max(screw_order, order - 1)
-    dS: list[list[list]] = [[list(z) for z in screws]]
-    # prefix[r][i] = P_i^(r) = sum_{j<i} x_j d^r S_j, i = 0..m
-    prefix: list[list[list]] = []
-
-    def prefix_sums(r: int) -> list[list]:
-        acc = [zero] * 6
-        out = [acc]
-        for i in range(m):
-            xi = variables[i]
-            acc = [acc[c] + xi * dS[r][i][c] for c in range(6)]
-            out.append(acc)
-        return out
-
-    for k in range(1, smax + 1):
-        checkpoint("screw degree", f"{k}/{smax}")      # cooperative --max-seconds; status line on a terminal
-        prefix.append(prefix_sums(k - 1))
-        level = []
-        for i in range(m):
+    # One pass over the loop positions.  P[r] holds the running prefix sum P_i^(r) = sum_{j<i} x_j d^r S_j
+    # (r = 0..smax): position i needs P_i^(r) for r < k at level k, and only the totals P_{m+1}^(r) are
+    # needed afterwards (eq. hk), so the m prefix sums of every degree are never stored (they dominated
+    # the memory of long loops: P_i^(r) has O(i^(r+1)) terms).
+    dS: list[list[list]] = [[list(z) for z in screws]] + [[None] * m for _ in range(smax)]
+    P: list[list] = [[zero] * 6 for _ in range(max(smax, order))]
+    for i in range(m):
+        checkpoint("screw position", f"{i + 1}/{m}")      # cooperative --max-seconds; status line on a terminal
+        for k in range(1, smax + 1):
             acc = [zero] * 6
             for r in range(k):
-                b = bracket_c(prefix[r][i], dS[k - 1 - r][i])
+                b = bracket_c(P[r], dS[k - 1 - r][i])
                 c = comb(k - 1, r)
                 acc = [acc[t] + (b[t] * c if c != 1 else b[t]) for t in range(6)]
-            level.append(acc)
-        dS.append(level)
-    while len(prefix) < order:
-        prefix.append(prefix_sums(len(prefix)))
+            dS[k][i] = acc
+        xi = variables[i]
+        for r in range(len(P)):
+            P[r] = [P[r][c] + xi * dS[r][i][c] for c in range(6)]
 
     df: list = [None]
     dfinv: list = [None]
     for k in range(1, order + 1):
         checkpoint("degree", f"{k}/{order}")
-        h = prefix[k - 1][m]                      # h^(k) = sum_i x_i d^(k-1) S_i  (eq. hk)
+        h = P[k - 1]                              # h^(k) = sum_i x_i d^(k-1) S_i  (eq. hk)
+        P[k - 1] = None                           # not needed again
         fk = hat_c(h, zero)
-        # the products d^i f d^(k-i) f^-1, i = 1..k-1, occur in both (dkf) and (dkfinv): form them once
-        # (they dominate the cost at high order: polynomial products of degrees i and k-i)
-        prods = [matmul_c(df[i], dfinv[k - i]) for i in range(1, k)]
-        for i in range(1, k):
-            c = comb(k - 1, i - 1)
-            p = prods[i - 1]
-            fk = [[fk[a][b] - (p[a][b] * c if c != 1 else p[a][b]) for b in range(4)] for a in range(3)]
+        del h
         df.append(fk)
-        gk = [[-fk[a][b] for b in range(4)] for a in range(3)]   # i = k term: d^k f . f^-1(q) = d^k f
-        for i in range(1, k):
-            c = comb(k, i)
-            p = prods[i - 1]
-            gk = [[gk[a][b] - p[a][b] * c for b in range(4)] for a in range(3)]
-        del prods
-        dfinv.append(gk)
+        dfinv.append(_next_inverse(fk, df, dfinv, k, exact) if k > 1 else [[-v for v in row] for row in fk])
     return LoopSeries(joints=(), dS=dS, df=df, dfinv=dfinv)
+
+
+def _next_inverse(fk: list, df: list, dfinv: list, k: int, exact: bool) -> list:
+    """Complete ``fk = hat h^(k)`` to ``d^k f`` in place (eq. dkf) and return ``d^k f^-1`` (eq. dkfinv).
+
+    The products ``p_i = d^i f d^(k-i) f^-1`` (``i = 1..k-1``) occur in both equations: each is
+    formed once (they dominate the cost at high order: polynomial products of degrees ``i`` and
+    ``k - i``).  Exact rings use each ``p_i`` at once and drop it, with
+    ``d^k f^-1 = -hat h^(k) - sum_i C(k-1, i) p_i`` (Pascal's rule applied to eqs. dkf, dkfinv),
+    so only one product is alive at a time (memory of long loops); floating rings keep the
+    products and the first release's order of operations (bit-identical floats).
+    """
+    gk = [[-v for v in row] for row in fk] if exact else None
+    prods = []
+    for i in range(1, k):
+        p = matmul_c(df[i], dfinv[k - i])
+        c = comb(k - 1, i - 1)
+        for a in range(3):
+            row = fk[a]
+            for b in range(4):
+                row[b] = row[b] - (p[a][b] * c if c != 1 else p[a][b])
+        if exact:
+            c2 = comb(k - 1, i)
+            for a in range(3):
+                row = gk[a]
+                for b in range(4):
+                    row[b] = row[b] - (p[a][b] * c2 if c2 != 1 else p[a][b])
+        else:
+            prods.append(p)
+        del p
+    if exact:
+        return gk
+    gk = [[-fk[a][b] for b in range(4)] for a in range(3)]   # i = k term: d^k f . f^-1(q) = d^k f
+    for i in range(1, k):
+        c = comb(k, i)
+        p = prods[i - 1]
+        gk = [[gk[a][b] - p[a][b] * c for b in range(4)] for a in range(3)]
+    return gk
 
 
 def loop_constants(mechanism: Mechanism, l: int, ring: Any, q: Sequence[float] | None = None) -> list[list]:
@@ -297,7 +318,7 @@ def expand(mechanism: Mechanism, order: int, *, q: Sequence[float] | None = None
         checkpoint("loop", f"{l + 1}/{mech.gamma}")
         consts = loop_constants(mech, l, ring, q)
         s = expand_loop(consts, ring.variables(loop.joints), order, ring.zero(loop.joints),
-                        screw_order=screw_order)
+                        screw_order=screw_order, exact=bool(getattr(ring, "exact", False)))
         series.append(LoopSeries(joints=loop.joints, dS=s.dS, df=s.df, dfinv=s.dfinv))
     return Expansion(mechanism=mechanism, order=order, ring=ring,
                      q=None if q is None else np.asarray(q, dtype=float), loops=tuple(series))
