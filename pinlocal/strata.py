@@ -51,7 +51,7 @@ from .linalg import exact_rank, numerical_rank, pivots, rref_pivots
 from .maxrank import max_rank as _max_rank
 from .mechanism import Mechanism
 from .minors import JacobianSeries, jacobian_series, minor_differentials, seed_minor_count, structure
-from .rings import FPoly
+from .rings import FPoly, SeriesOps, export
 from .rings.ops import PolyOps
 from .tolerances import DEFAULT_TOL, Tolerances
 
@@ -112,16 +112,21 @@ def _pivots_exact(M: list[list]) -> list[int]:
 
 def _pivot_block(js: JacobianSeries, tol: float):
     """Reduced rows ``J_hat``, the invertible block ``(I, K)`` of ``J_hat(q0)`` and ``r``."""
-    st = structure(js.mechanism, exact=js.exact, tol=tol)
+    C0 = js.constant_matrix()
+    return _pivot_block_of(js.mechanism, js.exact, C0, tol) + (C0,)
+
+
+def _pivot_block_of(mech: Mechanism, exact: bool, C0: list[list], tol: float) -> tuple:
+    """``(rows, rows_p, cols_p, S_rows, S_cols, r)`` of :func:`_pivot_block` from ``C0 = J(q0)``."""
+    st = structure(mech, exact=exact, tol=tol)
     rows = []
     for l, dl in enumerate(st.algebra_dims):
         if dl:
             rows.extend(st.row_sets[l][dl][0])
     rows = sorted(rows)
-    n = js.mechanism.n
-    C0 = js.constant_matrix()
+    n = mech.n
     Jh0 = [[C0[i][j] for j in range(n)] for i in rows]
-    if js.exact:
+    if exact:
         cols_p = _pivots_exact(Jh0)
         r = len(cols_p)
         rows_p = sorted(rows[i] for i in _pivots_exact([[Jh0[i][j] for i in range(len(rows))] for j in cols_p])) \
@@ -133,7 +138,7 @@ def _pivot_block(js: JacobianSeries, tol: float):
         rows_p = sorted(rows[i] for i in pivots(A[:, cols_p].T, r, exact=False))
     S_rows = tuple(i for i in rows if i not in rows_p)
     S_cols = tuple(j for j in range(n) if j not in cols_p)
-    return tuple(rows), tuple(rows_p), tuple(cols_p), S_rows, S_cols, r, C0
+    return tuple(rows), tuple(rows_p), tuple(cols_p), S_rows, S_cols, r
 
 
 def _schur(ops: Any, Jx: Any, C0: list[list], rows_p: Sequence[int], cols_p: Sequence[int],
@@ -243,20 +248,18 @@ def schur_in_u(reduction: Any, tol: float, atol: float = 0.0) -> tuple[list, tup
 
     Composition with ``x = x(u)`` is a ring homomorphism, so this is the composed
     :func:`schur_complement`; working in the ``d`` kernel variables keeps every product small.
+    ``J_hat(x(u))`` comes from the engine run on ``x(u)`` (:meth:`Reduction.jacobian_in_u`), the
+    products are the series ring's truncated ones.
 
     Returns
     -------
     (S, S_rows, S_cols, r)
     """
     K = reduction.order
-    js = jacobian_series(reduction.mechanism, K, q=reduction.q)
-    rows, rows_p, cols_p, S_rows, S_cols, r, C0 = _pivot_block(js, tol)
-    U = PolyOps(reduction.exact, reduction.d, K=K)
-    Jx = js.taylor(K)
-    Ju = {}
-    for i in rows:
-        Ju[i] = [U.zero() if js.ops.is_zero(e) else reduction.compose(e) for e in Jx[i]]
-    S = _schur(U, Ju, C0, rows_p, cols_p, S_rows, S_cols, K, reduction.exact)
+    Ju, C0, R = reduction.jacobian_in_u()
+    rows, rows_p, cols_p, S_rows, S_cols, r = _pivot_block_of(reduction.mechanism, reduction.exact, C0, tol)
+    S = _schur(SeriesOps(R), Ju, C0, rows_p, cols_p, S_rows, S_cols, K, reduction.exact)
+    S = [[export(e, R) for e in row] for row in S]
     if not reduction.exact:
         S = [[_clean_float(e, atol) for e in row] for row in S]
     return S, S_rows, S_cols, r

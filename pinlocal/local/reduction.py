@@ -172,6 +172,46 @@ class Reduction:
         acc = compose_terms(poly_dict(series_in_x, self.n), xs, R, monomials)
         return export(acc, R)
 
+    def jacobian_in_u(self) -> tuple[list[list], list[list], Any]:
+        """``J(q0 + x(u))`` truncated at the order, and ``J(q0)``: the engine run once on ``x(u)``.
+
+        ``J(q0 + x) = sum_a d^a J(x) / a!`` (eq. dSk: column ``j`` of loop ``l`` holds the screw
+        differentials of joint ``j``); the engine (:func:`pinlocal.expansion.expand`) on the
+        series ``x(u)`` yields ``d^a S(x(u))`` directly, so nothing is formed in the ``n`` joint
+        variables and nothing is composed afterwards (composition is a ring homomorphism: the
+        same series as composing the ``x``-Jacobian with ``x(u)``).
+
+        Returns
+        -------
+        (Ju, C0, R)
+            ``Ju``: ``6 gamma x n`` nested lists of elements of ``R`` (``QS`` / ``FS`` or numbers);
+            ``C0``: ``J(q0)`` as numbers (fmpq or float); ``R``: the series ring of degree ``order``.
+        """
+        hit = self._compose_cache.get("jacobian")
+        if hit is not None:
+            return hit
+        K, n, mech = self.order, self.n, self.mechanism
+        R = self.ring(K)
+        R._joint = [_rewrap(x, R) for x in self._xs]
+        e = expand(mech, K, q=self.q, ring=R, screw_order=K, check_closure=False)
+        zero = flint.fmpq(0) if self.exact else 0.0
+        Ju: list[list] = [[0] * n for _ in range(6 * mech.gamma)]
+        C0: list[list] = [[zero] * n for _ in range(6 * mech.gamma)]
+        for l, loop in enumerate(e.loops):
+            for i, j in enumerate(loop.joints):
+                for c in range(6):
+                    C0[6 * l + c][j] = C0[6 * l + c][j] + loop.dS[0][i][c]
+        for a in range(K + 1):
+            f = _inv_fact(a, self.exact)
+            for l, loop in enumerate(e.loops):
+                for i, j in enumerate(loop.joints):
+                    for c in range(6):
+                        v = loop.dS[a][i][c]
+                        if not is_zero(v):
+                            Ju[6 * l + c][j] = Ju[6 * l + c][j] + (v * f if a > 1 else v)
+        self._compose_cache["jacobian"] = (Ju, C0, R)
+        return Ju, C0, R
+
     def x_at(self, u: np.ndarray) -> np.ndarray:
         """Numeric ``x(u)`` (the truncated series), ``u`` of shape ``(d,)`` or ``(B, d)``."""
         u = np.asarray(u, dtype=float)

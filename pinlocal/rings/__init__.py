@@ -27,10 +27,10 @@ from .exact import ExactRing, fmpq_mpoly_to_sympy, sympy_to_fmpq_mpoly, to_fmpq
 from .floating import FloatPolyRing, FPoly, monomials
 from .numeric import NumericRing
 from .protocol import PolynomialRing, Ring
-from .series import (FS, QS, FSeriesRing, QSeriesRing, compose_terms, export, float_coeff_matrix,
+from .series import (FS, QS, FSeriesRing, QSeriesRing, SeriesOps, compose_terms, export, float_coeff_matrix,
                      graded_monomials, is_zero, linear_combination, poly_dict, series_ring)
 
 __all__ = ["Ring", "PolynomialRing", "NumericRing", "ExactRing", "FloatPolyRing", "FPoly", "monomials",
            "sympy_to_fmpq_mpoly", "fmpq_mpoly_to_sympy", "to_fmpq", "QSeriesRing", "QS", "FSeriesRing",
-           "FS", "graded_monomials", "poly_dict", "export", "compose_terms", "is_zero",
+           "FS", "SeriesOps", "graded_monomials", "poly_dict", "export", "compose_terms", "is_zero",
            "linear_combination", "float_coeff_matrix", "series_ring"]

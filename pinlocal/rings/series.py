@@ -23,7 +23,7 @@ from .exact import to_fmpq
 from ..errors import ModelError
 from .floating import FPoly, monomials
 
-__all__ = ["QSeriesRing", "QS", "FSeriesRing", "FS", "graded_monomials", "poly_dict", "export",
+__all__ = ["QSeriesRing", "QS", "FSeriesRing", "FS", "SeriesOps", "graded_monomials", "poly_dict", "export",
            "compose_terms", "is_zero", "linear_combination", "float_coeff_matrix", "series_ring"]
 
 
@@ -231,6 +231,44 @@ class FS:
         return FS(self.R, self.c * o)
 
     __rmul__ = __mul__
+
+
+class SeriesOps:
+    """The verbs of :class:`pinlocal.rings.ops.PolyOps` on the elements of a series ring (``QS`` / ``FS``).
+
+    Products are the ring's own truncated products; numbers (the constants the engine leaves
+    as ``fmpq`` / ``float``) are elements too.  Used by the Schur complement in the kernel
+    coordinates (:func:`pinlocal.strata.schur_in_u`).
+    """
+
+    def __init__(self, R: "QSeriesRing | FSeriesRing"):
+        self.R = R
+        self.exact = R.exact
+
+    def zero(self) -> Any:
+        return 0
+
+    def is_zero(self, p: Any) -> bool:
+        return is_zero(p)
+
+    def scale(self, p: Any, c: Any) -> Any:
+        return p * (c if self.exact else float(c))
+
+    def mul(self, a: Any, b: Any) -> Any:
+        return a * b
+
+    def without_constant(self, p: Any) -> Any:
+        """``p`` minus its constant term."""
+        if isinstance(p, QS):
+            const = p.p(*([0] * (self.R.d + 1)))
+            return QS(self.R, p.p - const) if const != 0 else p
+        if isinstance(p, FS):
+            if p.c[0] == 0.0:
+                return p
+            c = p.c.copy()
+            c[0] = 0.0
+            return FS(p.R, c)
+        return 0
 
 
 # --------------------------------------------------------------------------
