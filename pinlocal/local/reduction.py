@@ -21,7 +21,7 @@ from ..linalg import pivots as _pivots, rank_and_singular_values, rref_pivots as
 from ..mechanism import Mechanism
 from ..rings import (FS, QS, FSeriesRing, QSeriesRing, compose_terms, export, float_coeff_matrix,
                      is_zero, linear_combination, poly_dict, to_fmpq)
-from ..screws import matmul_c
+from ..screws import bracket_c, matmul_c
 from ..tolerances import Tolerances
 
 __all__ = ["Reduction", "lyapunov_schmidt", "reduce", "exact_jacobian"]
@@ -57,9 +57,13 @@ def _log_coordinates(mech: Mechanism, ring: Any, q: np.ndarray | None, K: int) -
     ``f_l - I = A = sum_k (1/k!) d^k f_l`` from the engine (seed eqs. dkf, fTaylor);
     ``log(I + A) = sum_m (-1)^(m+1) A^m / m`` (A is O(u), so ``m <= K`` suffices).
     """
-    e = expand(mech, K, q=q, ring=ring, check_closure=False)
+    return _log_of(expand(mech, K, q=q, ring=ring, check_closure=False), ring, K)
+
+
+def _log_of(e: Any, ring: Any, K: int) -> list:
+    """:func:`_log_coordinates` of an expansion ``e`` already formed on ``ring`` at order ``K``."""
     out = []
-    for l in range(mech.gamma):
+    for l in range(len(e.loops)):
         df = e.loops[l].df
         A = [[linear_combination([_inv_fact(k, ring.exact) for k in range(1, K + 1)], [df[k][a][b] for k in range(1, K + 1)])
               for b in range(4)] for a in range(3)]
@@ -352,6 +356,99 @@ def _chord_iteration(mech: Mechanism, qv: np.ndarray | None, P: _Pivots, xs: lis
     return xi, R
 
 
+def _dexpinv_coefficients(s: int) -> list:
+    """Taylor coefficients ``b_k = B_k / k!`` of ``z / (e^z - 1)``, ``k = 0..s`` (``b_1 = -1/2``), as fmpq."""
+    b = [flint.fmpq(1)]
+    for k in range(1, s + 1):
+        b.append(-sum((b[i] * flint.fmpq(1, factorial(k - i + 1)) for i in range(k)), flint.fmpq(0)))
+    return b
+
+
+def _log_jacobian(e: Any, xi: list, cols: Sequence[int], s: int, gamma: int) -> tuple[list, list]:
+    """``d xi / d x_j`` along ``x(u)`` for the joints ``cols``, through degree ``s``: ``(D0, N)``.
+
+    ``d xi_l = dexp^{-1}_{xi_l} (J_l(q0 + x) dx)`` with the right-trivialised
+    ``dexp^{-1}_X = sum_k b_k ad_X^k`` (:func:`_dexpinv_coefficients`) and the screw Jacobian
+    ``J_l(q0 + x) = sum_a d^a S / a!`` of the expansion ``e`` (eq. dSk; ``(d f) f^-1 = hat(J dx)``).
+    ``xi = O(u^2)`` (the linear part of ``x(u)`` is in ``ker J(q0)``), so ``2 k <= s`` suffices.
+    ``D0`` (numbers) is ``J(q0)`` on those columns, ``N`` (series, no constant term) the rest;
+    both ``6 gamma x len(cols)``.
+    """
+    b = _dexpinv_coefficients(s // 2)
+    where = {j: t for t, j in enumerate(cols)}
+    D0: list[list] = [[flint.fmpq(0)] * len(cols) for _ in range(6 * gamma)]
+    N: list[list] = [[0] * len(cols) for _ in range(6 * gamma)]
+    for l, loop in enumerate(e.loops):
+        X = xi[6 * l:6 * l + 6]
+        const: dict = {}
+        var: dict = {}
+        for i, j in enumerate(loop.joints):
+            t = where.get(j)
+            if t is None:
+                continue
+            c0 = const.setdefault(t, [flint.fmpq(0)] * 6)
+            cn = var.setdefault(t, [0] * 6)
+            for c in range(6):
+                c0[c] = c0[c] + loop.dS[0][i][c]
+            for a in range(1, s + 1):
+                f = _inv_fact(a, True)
+                for c in range(6):
+                    v = loop.dS[a][i][c]
+                    if not is_zero(v):
+                        cn[c] = cn[c] + (v * f if a > 1 else v)
+        for t in const:
+            acc = list(var[t])
+            Y = [const[t][c] + var[t][c] for c in range(6)]
+            for k in range(1, len(b)):
+                Y = bracket_c(X, Y)
+                if b[k] != 0:
+                    acc = [acc[c] + Y[c] * b[k] for c in range(6)]
+            for c in range(6):
+                D0[6 * l + c][t] = const[t][c]
+                N[6 * l + c][t] = acc[c]
+    return D0, N
+
+
+def _newton_iteration(mech: Mechanism, qv: np.ndarray | None, P: _Pivots, xs: list, Rfull: Any,
+                      j_start: int, order: int) -> tuple[list, Any]:
+    """Exact models: Newton's method on ``xi_c(x_p, u) = 0``, the correct degree ``j -> 2 j + 1`` per step.
+
+    Same contract as :func:`_chord_iteration` (same ``x(u)`` and ``xi``: the truncated solution is
+    unique and exact arithmetic does not depend on the way to it).  A step from ``x`` correct
+    through ``j`` runs the engine once at ``K' = min(2 j + 1, order)`` and solves
+    ``xi_c(x) + (d xi_c / d x_p) delta = 0`` for ``delta = O(u^(j+1))`` (the quadratic term is
+    ``O(u^(2 j + 2))``) by the chord fixed point ``delta <- -J_cp^{-1} (xi_c + N delta)`` (one degree
+    per pass, products of series only, no engine run).  At the last step ``xi(x + delta) =
+    xi + (d xi / d x_p) delta`` through ``order``, so no final run is needed.  Engine runs:
+    ``O(log order)`` instead of ``order``.
+    """
+    d = mech.n - P.rank
+    j = j_start
+    r = P.rank
+    while True:
+        K = min(2 * j + 1, order)
+        R = QSeriesRing(d, K)
+        R._joint = [_rewrap(x, R) for x in xs]
+        e = expand(mech, K, q=qv, ring=R, check_closure=False)
+        xi = _log_of(e, R, K)
+        D0, N = _log_jacobian(e, xi, P.pivots, K - j - 1, mech.gamma)
+        res = [xi[c] for c in P.rows]
+        delta = [linear_combination(P.Mi[i], res) for i in range(r)]
+        delta = [-v for v in delta]
+        for _ in range(K - j - 1):            # one more correct degree per pass
+            Nd = [linear_combination(delta, N[c]) for c in P.rows]
+            delta = [-linear_combination(P.Mi[i], [res[a] + Nd[a] for a in range(r)]) for i in range(r)]
+        for i, pvt in enumerate(P.pivots):
+            if not is_zero(delta[i]):
+                xs[pvt] = xs[pvt] + _rewrap(delta[i], Rfull)
+        if K == order:
+            for row in range(len(xi)):
+                upd = linear_combination(D0[row], delta) + linear_combination(delta, N[row])
+                xi[row] = xi[row] + upd
+            return xi, R
+        j = K
+
+
 def _clean_noise(xi: list, R: Any, xs: list, Rfull: Any, scale: dict, tols: Tolerances) -> tuple[list, list]:
     """Floating: zero the coefficients below ``tols.zero`` times the size of the terms of their degree.
 
@@ -439,7 +536,10 @@ def lyapunov_schmidt(mechanism: Mechanism, order: int, q: Sequence[float] | None
         xs = [_rewrap(x, Rfull) for x in previous._xs]
         scale.update(previous._scale)
         j_start = previous.order
-    xi, R = _chord_iteration(mech, qv, P, xs, Rfull, j_start, order, exact, scale)
+    if exact and d > 0 and P.rank > 0:
+        xi, R = _newton_iteration(mech, qv, P, xs, Rfull, j_start, order)
+    else:
+        xi, R = _chord_iteration(mech, qv, P, xs, Rfull, j_start, order, exact, scale)
     if not exact and d > 0:
         xi, xs = _clean_noise(xi, R, xs, Rfull, scale, tols)
     g, g_rows = [], []
