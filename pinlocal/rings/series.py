@@ -32,9 +32,17 @@ __all__ = ["QSeriesRing", "QS", "FSeriesRing", "FS", "SeriesOps", "graded_monomi
 # --------------------------------------------------------------------------
 
 class QSeriesRing:
-    """Exact truncated series in ``d`` variables, total degree ``<= K``."""
+    """Exact truncated series in ``d`` variables, total degree ``<= K``.
+
+    Products: with ``d <= 2`` the full ``fmpq_mpoly`` product reduced mod ``t^(K+1)`` (few terms:
+    one flint call each is cheapest); with ``d >= 3`` the truncated product
+    ``sum_{i + j <= K} a_i b_j`` of the homogeneous parts (:meth:`QS.parts`), which forms only the
+    needed degrees (the full product has ``O(C(2K + d, d))`` terms against ``O(C(K + d, d))``
+    kept; 10x faster at ``d = 6, K = 3``).
+    """
 
     exact = True
+    GRADED_FROM = 3      # d from which products go through the homogeneous parts (measured crossover)
 
     def __init__(self, d: int, K: int, joint_series: Sequence[Any] | None = None):
         self.d, self.K = d, K
@@ -44,6 +52,7 @@ class QSeriesRing:
         self.T = self.t ** (K + 1)
         self.uctx = flint.fmpq_mpoly_ctx.get(tuple(f"u{i + 1}" for i in range(d)) or ("u1",), "deglex")
         self._joint = list(joint_series) if joint_series is not None else None
+        self.graded = d >= self.GRADED_FROM
 
     # ring protocol of pinlocal.rings (used by expansion.expand)
     def constant(self, value: Any, joints: Sequence[int] = ()) -> Any:
@@ -79,12 +88,22 @@ class QSeriesRing:
 
 
 class QS:
-    """Element of :class:`QSeriesRing`."""
+    """Element of :class:`QSeriesRing`: ``p`` an ``fmpq_mpoly`` in ``t, u`` (``t``-degree = ``u``-degree)."""
 
-    __slots__ = ("R", "p")
+    __slots__ = ("R", "p", "_parts")
 
-    def __init__(self, R: QSeriesRing, p: flint.fmpq_mpoly):
-        self.R, self.p = R, p
+    def __init__(self, R: QSeriesRing, p: flint.fmpq_mpoly, parts: dict | None = None):
+        self.R, self.p, self._parts = R, p, parts
+
+    def parts(self) -> dict:
+        """``{k: homogeneous part of degree k}`` (non-zero parts only; computed once, the element is immutable)."""
+        if self._parts is None:
+            groups: dict = {}
+            for mon, c in self.p.to_dict().items():
+                groups.setdefault(mon[0], {})[mon] = c
+            ctx = self.R.ctx
+            self._parts = {k: ctx.from_dict(g) for k, g in groups.items()}
+        return self._parts
 
     def __add__(self, o: Any) -> "QS":
         return QS(self.R, self.p + (o.p if isinstance(o, QS) else o))
@@ -102,7 +121,10 @@ class QS:
 
     def __mul__(self, o: Any) -> Any:
         if isinstance(o, QS):
-            return QS(self.R, (self.p * o.p) % self.R.T)
+            R = self.R
+            if not R.graded:
+                return QS(R, (self.p * o.p) % R.T)
+            return _truncated_product(self, o)
         if o == 0:
             return 0
         return QS(self.R, self.p * o)
@@ -111,6 +133,26 @@ class QS:
 
     def is_zero(self) -> bool:
         return self.p.is_zero()
+
+
+def _truncated_product(a: QS, b: QS) -> QS:
+    """``a b`` through degree ``K`` from the homogeneous parts: only products ``a_i b_j``, ``i + j <= K``."""
+    R = a.R
+    K = R.K
+    out: dict = {}
+    B = sorted(b.parts().items())
+    for i, ai in a.parts().items():
+        for j, bj in B:
+            if i + j > K:
+                break
+            pr = ai * bj
+            m = i + j
+            out[m] = out[m] + pr if m in out else pr
+    out = {m: v for m, v in out.items() if not v.is_zero()}
+    total = R.ctx.constant(0)
+    for v in out.values():
+        total = total + v
+    return QS(R, total, out)
 
 
 # --------------------------------------------------------------------------
