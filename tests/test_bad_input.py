@@ -491,7 +491,7 @@ def test_help_of_every_command_does_not_cite_the_spec():
 
 # ----------------------------------------------------------------- bounded work
 
-SLOW = ["analyze", DOUBLE_WATT, "--order", "24"]   # minutes without a limit (the expansion alone: ~90 s)
+SLOW = ["analyze", DOUBLE_WATT, "--order", "32"]   # ~20 s unlimited (Newton reduction: order 24 takes ~4 s)
 
 
 def _read_all(fd):
@@ -515,7 +515,7 @@ def test_max_seconds_stops_a_long_run_with_one_clear_line():
     assert r.returncode == 2 and r.stdout == ""
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr             # not a terminal: no progress output at all
-    assert "--max-seconds 2 exceeded" in lines[0] and "double_watt.toml" in lines[0] and "order 24" in lines[0]
+    assert "--max-seconds 2 exceeded" in lines[0] and "double_watt.toml" in lines[0] and "order 32" in lines[0]
     assert elapsed < 120                          # cooperative stop, not the minutes of the full order
 
 
@@ -533,7 +533,7 @@ def test_progress_is_shown_on_a_terminal_only():
         if slave is not None:
             os.close(slave)
     assert p.returncode == 2
-    assert "\r" in err and "order 24" in err and "s / 3s" in err      # the status line was drawn
+    assert "\r" in err and "order 32" in err and "s / 3s" in err      # the status line was drawn
     assert "exceeded" in err.strip().splitlines()[-1]
 
 
