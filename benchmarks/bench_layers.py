@@ -9,11 +9,14 @@
    random rational spatial loop at order 3, in a fresh subprocess (target <= 400 MB).
 
 Also reported: whether an exact TOML analysis imports sympy (``python -X importtime``).
-Writes the table into docs/benchmarks.md between the ``layers`` markers.
+With ``--baseline REF`` every measurement is also made, interleaved in the same run, on the
+tree of the git commit ``REF`` (``git archive`` into a temporary directory), so both sides of the
+comparison see the same machine load.  Writes the table into docs/benchmarks.md between the
+``layers`` markers.
 
 Usage::
 
-    python benchmarks/bench_layers.py [--no-write] [--repeat 3]
+    python benchmarks/bench_layers.py [--no-write] [--repeat 3] [--baseline REF]
 """
 from __future__ import annotations
 
@@ -29,8 +32,12 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
-ENV = dict(os.environ, PYTHONPATH=ROOT, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+_THREADS = dict(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
 MODEL = os.path.join(ROOT, "models", "double_watt.toml")
+
+
+def _env(root: str) -> dict:
+    return dict(os.environ, PYTHONPATH=root, **_THREADS)
 
 _INPROC = r"""
 import sys, time, resource
@@ -51,69 +58,97 @@ print(dt, (rss1 - rss0) / 1024.0)
 """
 
 
-def _wall(cmd: list[str]) -> float:
+def _wall(cmd: list[str], root: str) -> float:
     t = time.perf_counter()
-    r = subprocess.run(cmd, env=ENV, capture_output=True, text=True, cwd=ROOT)
+    r = subprocess.run(cmd, env=_env(root), capture_output=True, text=True, cwd=root)
     dt = time.perf_counter() - t
     if r.returncode != 0:
         raise RuntimeError(f"{cmd}: {r.stderr[-500:]}")
     return dt
 
 
-def _inproc(what: str, path: str, order: int) -> tuple[float, float]:
-    r = subprocess.run([sys.executable, "-c", _INPROC, what, path, str(order)], env=ENV, capture_output=True,
-                       text=True, cwd=ROOT)
+def _inproc(what: str, path: str, order: int, root: str) -> tuple[float, float]:
+    r = subprocess.run([sys.executable, "-c", _INPROC, what, path, str(order)], env=_env(root), capture_output=True,
+                       text=True, cwd=root)
     if r.returncode != 0:
         raise RuntimeError(r.stderr[-800:])
     dt, mb = r.stdout.split()
     return float(dt), float(mb)
 
 
-def imports_sympy() -> bool:
-    r = subprocess.run([sys.executable, "-X", "importtime", "-m", "pinlocal.cli", "analyze", MODEL], env=ENV,
-                       capture_output=True, text=True, cwd=ROOT)
+def imports_sympy(root: str) -> bool:
+    r = subprocess.run([sys.executable, "-X", "importtime", "-m", "pinlocal.cli", "analyze",
+                        os.path.join(root, "models", "double_watt.toml")], env=_env(root),
+                       capture_output=True, text=True, cwd=root)
     return bool(re.search(r"\|\s+sympy$", r.stderr, re.M))
+
+
+def measure(root: str, repeat: int, loop64: str) -> dict:
+    """The three ratios/values for the tree at ``root`` (best of ``repeat``)."""
+    model = os.path.join(root, "models", "double_watt.toml")
+    base, cli = [], []
+    for _ in range(repeat):
+        base.append(_wall([sys.executable, "-c", "import numpy, flint"], root))
+        cli.append(_wall([sys.executable, "-m", "pinlocal.cli", "analyze", model], root))
+    ex = [_inproc("expand", model, 8, root)[0] for _ in range(repeat)]
+    an = [_inproc("analyze", model, 8, root)[0] for _ in range(repeat)]
+    dt, mb = _inproc("expand", loop64, 3, root)
+    return {"cli": (min(cli), min(base)), "analyze": (min(an), min(ex)), "memory": (mb, dt),
+            "sympy": imports_sympy(root)}
+
+
+def _baseline_tree(ref: str, tmp: str) -> str:
+    """The tree of commit ``ref`` unpacked under ``tmp`` (``git archive``)."""
+    out = os.path.join(tmp, "baseline")
+    os.makedirs(out)
+    arch = subprocess.run(["git", "-C", ROOT, "archive", ref], capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", out], input=arch, check=True)
+    return out
+
+
+def _cells(m: dict) -> list[tuple[str, float]]:
+    (c, b), (a, e), (mb, dt) = m["cli"], m["analyze"], m["memory"]
+    return [(f"{c:.2f} s / {b:.2f} s", c / b), (f"{a:.3f} s / {e:.3f} s", a / e), (f"{mb:.0f} MB ({dt:.1f} s)", mb)]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--no-write", action="store_true")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--baseline", metavar="REF", help="git commit to measure alongside, in the same run")
     args = ap.parse_args(argv)
-    rows = []
-    # 1. CLI vs bare imports (interleaved, best of)
-    base, cli = [], []
-    for _ in range(args.repeat):
-        base.append(_wall([sys.executable, "-c", "import numpy, flint"]))
-        cli.append(_wall([sys.executable, "-m", "pinlocal.cli", "analyze", MODEL]))
-    r1 = min(cli) / min(base)
-    rows.append(("CLI `pinlocal analyze models/double_watt.toml` / `python -c \"import numpy, flint\"`",
-                 f"{min(cli):.2f} s / {min(base):.2f} s", r1, 3.0))
-    # 2. analyze vs expand at order 8
-    ex = [_inproc("expand", MODEL, 8)[0] for _ in range(args.repeat)]
-    an = [_inproc("analyze", MODEL, 8)[0] for _ in range(args.repeat)]
-    r2 = min(an) / min(ex)
-    rows.append(("`analyze(double_watt, order=8)` / `expand(double_watt, order=8)`",
-                 f"{min(an):.3f} s / {min(ex):.3f} s", r2, 4.0))
-    # 3. memory of the exact expansion of a 64-joint loop at order 3
     from model_generators import random_loop_toml
+    what = ["CLI `pinlocal analyze models/double_watt.toml` / `python -c \"import numpy, flint\"`",
+            "`analyze(double_watt, order=8)` / `expand(double_watt, order=8)`",
+            "exact `expand` of a 64-joint spatial loop, order 3: peak memory growth"]
+    goals = [3.0, 4.0, 400.0]
     with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "loop64.toml")
-        with open(path, "w") as fh:
+        loop64 = os.path.join(tmp, "loop64.toml")
+        with open(loop64, "w") as fh:
             fh.write(random_loop_toml(64, seed=1))
-        dt, mb = _inproc("expand", path, 3)
-    rows.append(("exact `expand` of a 64-joint spatial loop, order 3: peak memory growth",
-                 f"{mb:.0f} MB ({dt:.1f} s)", mb, 400.0))
-    sym = imports_sympy()
+        roots = [("now", ROOT)]
+        if args.baseline:
+            roots.insert(0, (args.baseline, _baseline_tree(args.baseline, tmp)))
+        results = {name: measure(root, args.repeat, loop64) for name, root in roots}
     stamp = datetime.date.today().isoformat()
-    head = (f"Run: `python benchmarks/bench_layers.py` ({stamp}, {platform.machine()}, Python "
-            f"{platform.python_version()}; shared 2-core machine, best of {args.repeat}, fresh processes).")
-    table = ["| target | measured | ratio / value | goal | met |", "|---|---|---|---|---|"]
-    for what, meas, val, goal in rows:
-        table.append(f"| {what} | {meas} | {val:.2f} | <= {goal:g} | {'yes' if val <= goal else 'NO'} |")
+    head = (f"Run: `python benchmarks/bench_layers.py{' --baseline ' + args.baseline if args.baseline else ''}` "
+            f"({stamp}, {platform.machine()}, Python {platform.python_version()}; shared 2-core machine, "
+            f"best of {args.repeat}, fresh processes; both trees measured in this run).")
+    cols = [name for name, _ in roots]
+    table = ["| target | " + " | ".join(f"{c}: measured | {c}: ratio / value" for c in cols) + " | goal | met |",
+             "|---|" + "---|---|" * len(cols) + "---|---|"]
+    cells = {c: _cells(results[c]) for c in cols}
+    for i, (w, goal) in enumerate(zip(what, goals)):
+        row = [w]
+        for c in cols:
+            meas, val = cells[c][i]
+            row += [meas, f"{val:.2f}"]
+        met = cells["now"][i][1] <= goal
+        table.append("| " + " | ".join(row) + f" | <= {goal:g} | {'yes' if met else 'NO'} |")
+    sym = ", ".join(f"{c}: {'yes' if results[c]['sympy'] else 'no'}" for c in cols)
     text = "\n".join(["<!-- BEGIN layers -->", "## layering issue: speed targets", "", head, "",
-                      *table, "", f"An exact TOML analysis imports sympy: {'yes' if sym else 'no'} "
-                      "(`python -X importtime -m pinlocal.cli analyze models/double_watt.toml`).",
+                      *table, "", f"An exact TOML analysis imports sympy ({sym}; "
+                      "`python -X importtime -m pinlocal.cli analyze models/double_watt.toml`).",
                       "<!-- END layers -->"])
     print(text)
     if not args.no_write:
