@@ -26,7 +26,6 @@ from .expansion import Expansion, evaluate, expand
 from .io import load
 from .mechanism import Joint, Loop, Mechanism
 from .assembly import assemble
-from .io.pinocchio import from_pinocchio
 from .analysis import Analysis, Branch, Singularity
 from .actuation import Actuation, analyze
 from .minors import minor_differentials
@@ -37,6 +36,21 @@ __version__ = "0.1.0"
 __all__ = ["load", "expand", "evaluate", "Expansion", "Mechanism", "Joint", "Loop", "assemble", "from_pinocchio",
            "analyze", "Analysis", "Branch", "Singularity", "Actuation", "minor_differentials", "scan", "ScanResult",
            "model_path", "PinlocalError", "ModelError", "NotClosedError", "UnsupportedError"]
+
+_LAZY = {"from_pinocchio": (".io.pinocchio", "from_pinocchio")}
+"""Public names whose modules import heavy packages (pinocchio, sympy): imported on first use."""
+
+
+def __getattr__(name: str):
+    """PEP 562: ``pinlocal.from_pinocchio`` imports :mod:`pinlocal.io.pinocchio` only when used."""
+    if name in _LAZY:
+        import importlib
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module, __name__), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 _MODELS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "models")
 

@@ -41,7 +41,6 @@ from typing import Any, Sequence
 
 import flint
 import numpy as np
-import sympy as sp
 
 from .analysis import Analysis
 from .analysis import analyze as _analyze_core
@@ -219,7 +218,7 @@ def _exact_outputs(mech: Mechanism, outputs: Sequence[Output]) -> flint.fmpq_mat
         path = paths[o.body]
         for j, z in zip(path.joints, mech.chain_reference_screws(path)):     # s Y_j, or s a Y_m (mimic)
             for c in range(6):
-                M[6 * b + c, j] += to_fmpq(sp.sympify(z[c]))
+                M[6 * b + c, j] += to_fmpq(z[c])
     return M
 
 

@@ -33,7 +33,6 @@ from typing import Any, Callable, Sequence
 
 import flint
 import numpy as np
-import sympy as sp
 
 from .budget import checkpoint
 from .cones import TangentCone, tangent_cone
@@ -536,9 +535,11 @@ class LocalSystem:
         return [poly_to_sympy(self.expansion, p, j) for p, j in zip(self.polynomials, self._joints)]
 
     def text(self) -> str:
+        import sympy as sp
         return "V^%d = V(\n  " % self.nu + ",\n  ".join(str(sp.factor(e)) for e in self.sympy()) + "\n)"
 
     def latex(self) -> str:
+        import sympy as sp
         xs = sp.symbols(f"x1:{self.expansion.mechanism.n + 1}")
         names = {x: sp.Symbol(f"x_{{{i + 1}}}") for i, x in enumerate(xs)}
         body = ",\\\\\n& ".join(sp.latex(sp.factor(e).subs(names)) for e in self.sympy())

@@ -37,7 +37,6 @@ from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
 
 from .errors import ModelError, NotClosedError
 from .limits import bounds_for
@@ -427,6 +426,7 @@ def rebase_triple(mech: Mechanism, group: Sequence[int]) -> Mechanism:
     metadata records the chart so that :meth:`RobotModel.pin_configuration`
     still maps to Pinocchio's configuration.
     """
+    import sympy as sp
     from .io.pinocchio import RobotModel
     robot = mech.robot
     if not isinstance(robot, RobotModel):

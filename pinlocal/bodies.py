@@ -33,7 +33,6 @@ from dataclasses import replace
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
 
 from .errors import ModelError, UnsupportedError
 from .mechanism import Loop, Mechanism
@@ -219,6 +218,7 @@ def rebased(mech: Mechanism, q: Sequence[float] | None = None) -> Mechanism:
     keep their joints and signs and lose their closure offsets, ``q0`` is ``None``, the Pinocchio
     side (``robot``) is dropped: the result is a pure screw model of the same linkage near ``q``.
     """
+    import sympy as sp
     m = mech.substituted() if mech.parameters else mech
     qv = m.configuration(q)
     if not np.any(qv) and all(lp.closure is None for lp in m.loops):

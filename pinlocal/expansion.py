@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from math import comb, factorial
 from typing import Any, Sequence
 
+import flint
 import numpy as np
 
 from .budget import checkpoint
@@ -254,8 +255,7 @@ def poly_to_sympy(expansion: Expansion, c: Any, joints: Sequence[int], tol: floa
 
 def _inv_factorial(k: int, ring: Any) -> Any:
     if ring.exact:
-        import sympy as sp
-        return sp.Rational(1, factorial(k))
+        return flint.fmpq(1, factorial(k))
     return 1.0 / factorial(k)
 
 

@@ -24,7 +24,6 @@ from typing import Sequence
 
 import flint
 import numpy as np
-import sympy as sp
 
 from .expr import is_exact
 from .linalg import exact_rank, numerical_rank
@@ -40,7 +39,7 @@ PRIME = 2 ** 61 - 1
 
 
 def _mod(v, p: int) -> int:
-    r = sp.Rational(sp.sympify(v))
+    r = to_fmpq(v)
     q = int(r.q) % p
     if q == 0:
         raise ZeroDivisionError("denominator divisible by p")
@@ -138,7 +137,7 @@ def max_rank_float(mech: Mechanism, tol: float, samples: int = 4, seed: int = 0)
 
 def _screws_exact(m: Mechanism) -> bool:
     return (all(is_exact(e) for j in (*m.joints, *m.mimics) for e in j.screw)
-            and all(is_exact(sp.sympify(mi.multiplier)) for mi in m.mimics))
+            and all(is_exact(mi.multiplier) for mi in m.mimics))
 
 
 def max_rank(mechanism: Mechanism, samples: int = 4, tol: float | None = None, seed: int = 0) -> int:
@@ -168,7 +167,7 @@ def screw_algebra_bound(mechanism: Mechanism, q: Sequence[float] | None = None, 
     total = 0
     for l, loop in enumerate(m.loops):
         if exact:
-            gens = [[to_fmpq(sp.sympify(e)) for e in z] for z in m.loop_reference_screws(l)]
+            gens = [[to_fmpq(e) for e in z] for z in m.loop_reference_screws(l)]
         else:
             gens = [list(map(float, s)) for s in m.loop_screws(l, q)]
         def rank_of(vs):

@@ -18,11 +18,12 @@ from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Literal, Mapping, Sequence, get_args
 
+from fractions import Fraction
+
 import numpy as np
-import sympy as sp
 
 from .errors import ModelError, NotClosedError
-from .expr import is_exact
+from .expr import as_number as _entry, is_exact
 from .screws import Ad, exp_factors, exp_screws
 
 __all__ = ["Joint", "Mimic", "Loop", "Mechanism", "fundamental_cycles", "JOINT_TYPES", "JointType"]
@@ -40,9 +41,10 @@ class Joint:
     ----------
     name : str
     type : {"revolute", "prismatic", "helical"}
-    screw : tuple of 6 sympy expressions
+    screw : tuple of 6 model numbers
         Reference screw ``Y = (w; v)`` in the world frame at ``q = 0``.
-        Entries are exact rationals, floats, or polynomials in the parameters.
+        Entries are exact rationals (``Fraction``), floats, or sympy polynomials in the
+        parameters (:mod:`pinlocal.expr`; sympy numbers are accepted too).
     bodies : (str, str) or None
         ``(A, B)``: the joint moves body B relative to body A.
     """
@@ -70,12 +72,12 @@ class Mimic:
     ----------
     name, type : str
         As for :class:`Joint`.
-    screw : tuple of 6 sympy numbers
+    screw : tuple of 6 model numbers
         Reference screw ``Y_m`` (omega first, world frame, at ``q = 0``).
     leader : int
         Index of the joint (variable) it follows.
-    multiplier : sympy number
-        ``a``; exact when the file gives a short decimal.
+    multiplier : model number
+        ``a``; exact when the file gives an integer or a rational.
     offset : float
     bodies : (str, str) or None
     limits : (float, float) or None
@@ -134,7 +136,7 @@ class Mechanism:
         The ``gamma`` fundamental cycles.
     parameters : tuple of str
         Symbolic parameters that may occur in screw entries.
-    parameter_values : mapping of str to sympy number
+    parameter_values : mapping of str to model number
         Default values, substituted by :meth:`substituted` for analysis.
     q0 : tuple of float or None
         Configuration of interest in the joint variables of the screws;
@@ -166,7 +168,7 @@ class Mechanism:
     joints: tuple[Joint, ...]
     loops: tuple[Loop, ...]
     parameters: tuple[str, ...] = ()
-    parameter_values: Mapping[str, sp.Expr] = field(default_factory=dict)
+    parameter_values: Mapping[str, object] = field(default_factory=dict)
     q0: tuple[float, ...] | None = None
     description: str = ""
     source: str = ""
@@ -216,21 +218,27 @@ class Mechanism:
         for j in (*self.joints, *self.mimics):
             if not all(is_exact(e) for e in j.screw):
                 return False
-        if not all(is_exact(sp.sympify(m.multiplier)) for m in self.mimics):
+        if not all(is_exact(m.multiplier) for m in self.mimics):
             return False
-        return all(is_exact(sp.sympify(v)) for v in self.parameter_values.values())
+        return all(is_exact(v) for v in self.parameter_values.values())
 
     @property
-    def symbols(self) -> list[sp.Symbol]:
+    def symbols(self) -> list:
+        """The parameters as sympy symbols (imports sympy: only models with parameters need it)."""
+        import sympy as sp
         return [sp.Symbol(p) for p in self.parameters]
 
     def substituted(self, values: Mapping[str, object] | None = None) -> "Mechanism":
         """The mechanism with parameters replaced by numbers (defaults, updated by ``values``)."""
+        if not self.parameters and not values:
+            return self
+        import sympy as sp            # only models with symbolic parameters get here
         vals = {k: sp.sympify(v) for k, v in self.parameter_values.items()}
         for k, v in (values or {}).items():
             if k not in self.parameters:
                 raise ModelError(f"{self.source or self.name}: --set names unknown parameter '{k}'")
-            vals[k] = v if isinstance(v, sp.Basic) else sp.nsimplify(v) if isinstance(v, (int, str)) else sp.Float(v)
+            vals[k] = (v if isinstance(v, sp.Basic) else sp.Rational(v.numerator, v.denominator)
+                       if isinstance(v, Fraction) else sp.nsimplify(v) if isinstance(v, (int, str)) else sp.Float(v))
         missing = [p for p in self.parameters if p not in vals]
         if missing:
             raise ModelError(f"{self.source or self.name}: parameter '{missing[0]}' has no value (use --set)")
@@ -268,10 +276,10 @@ class Mechanism:
         for k, (j, s) in enumerate(zip(loop.joints, loop.signs)):
             mi = loop.mimic[k] if loop.mimic else -1
             if mi < 0:
-                out.append(tuple(s * sp.sympify(e) for e in self.joints[j].screw))
+                out.append(tuple(s * _entry(e) for e in self.joints[j].screw))
             else:
-                a = sp.sympify(self.mimics[mi].multiplier)
-                out.append(tuple(s * a * sp.sympify(e) for e in self.mimics[mi].screw))
+                a = _entry(self.mimics[mi].multiplier)
+                out.append(tuple(s * a * _entry(e) for e in self.mimics[mi].screw))
         return out
 
     def loop_position_names(self, l: int, signed: bool = True) -> list[str]:
@@ -292,7 +300,7 @@ class Mechanism:
             return ""
         parts = []
         for mi in self.mimics:
-            a, x = sp.sympify(mi.multiplier), f"x{mi.leader + 1}"
+            a, x = _entry(mi.multiplier), f"x{mi.leader + 1}"
             rhs = x if a == 1 else f"-{x}" if a == -1 else f"({a})*{x}" if is_exact(a) else f"{float(a):.6g}*{x}"
             parts.append(f"{mi.name} = {rhs}" + (f" + {mi.offset:g}" if mi.offset else ""))
         return "mimic joints: " + ", ".join(parts)

@@ -59,7 +59,6 @@ from typing import Any, Iterator, Sequence
 
 import flint
 import numpy as np
-import sympy as sp
 
 from .errors import ModelError, UnsupportedError
 from .expansion import expand
@@ -148,6 +147,7 @@ def leibniz_coefficient(a: Sequence[int]) -> int:
 
 def seed_coefficient(a: Sequence[int]) -> sp.Rational:
     """The coefficient as printed in the seed's eq. dm: ``nu! / (a_k! n_1! ... n_nu!)``."""
+    import sympy as sp
     nu = sum(a)
     counts = [sum(1 for x in a if x == i) for i in range(1, nu + 1)]
     return sp.Rational(factorial(nu), prod(factorial(x) for x in a) * prod(factorial(c) for c in counts))

@@ -27,9 +27,8 @@ from fractions import Fraction
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
 
-from .expr import is_exact
+from .expr import as_number, is_exact, is_symbolic, is_zero
 from .mechanism import Mechanism
 from .tolerances import DEFAULT_TOLERANCES
 
@@ -66,7 +65,7 @@ class Units:
 
 
 def _is_prismatic(j) -> bool:
-    return j.type == "prismatic" or all(sp.sympify(e) == 0 for e in j.screw[:3])
+    return j.type == "prismatic" or all(is_zero(e) for e in j.screw[:3])
 
 
 def _foot_points(mech: Mechanism) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -108,11 +107,22 @@ def _pow2(x: float) -> Fraction:
     return Fraction(2) ** k
 
 
-def _exact_point(c: np.ndarray, exact: bool):
-    """The centroid as sympy numbers (rational with a small denominator for exact models)."""
+def _exact_point(c: np.ndarray, exact: bool, symbolic: bool):
+    """The centroid as model numbers (rational with a small denominator for exact models).
+
+    sympy numbers when the screws are sympy numbers (robots read through Pinocchio), so that
+    their arithmetic keeps its precision; ``Fraction`` / ``float`` otherwise (no sympy).
+    """
     if exact:
-        return [sp.Rational(Fraction(float(v)).limit_denominator(2 ** 20)) for v in c]
-    return [sp.Float(float(v), 17) for v in c]
+        pts = [Fraction(float(v)).limit_denominator(2 ** 20) for v in c]
+        if symbolic:
+            import sympy as sp
+            return [sp.Rational(v.numerator, v.denominator) for v in pts]
+        return pts
+    if symbolic:
+        import sympy as sp
+        return [sp.Float(float(v), 17) for v in c]
+    return [float(v) for v in c]
 
 
 def dimensionless(mechanism: Mechanism, recentre: float | None = None) -> tuple[Mechanism, Units]:
@@ -144,16 +154,20 @@ def dimensionless(mechanism: Mechanism, recentre: float | None = None) -> tuple[
     ell, c = characteristic_length(mech)
     recentre = DEFAULT_TOLERANCES.recentre if recentre is None else float(recentre)
     L = _pow2(ell)
-    Ls = sp.Rational(L.numerator, L.denominator)
     exact = all(is_exact(e) for j in mech.joints for e in j.screw)
+    symbolic = any(is_symbolic(e) for j in mech.joints + mech.mimics for e in j.screw)
+    Ls = L
+    if symbolic:
+        import sympy as sp
+        Ls = sp.Rational(L.numerator, L.denominator)
     shift = None
     if float(np.linalg.norm(c / ell)) > recentre:
-        shift = _exact_point(c, exact)
+        shift = _exact_point(c, exact, symbolic)
     joints = []
     mprism = tuple(_is_prismatic(mi) for mi in mech.mimics)
     for j, pr in zip(mech.joints + mech.mimics, prismatic + mprism):
-        w = [sp.sympify(e) for e in j.screw[:3]]
-        v = [sp.sympify(e) for e in j.screw[3:]]
+        w = [as_number(e) for e in j.screw[:3]]
+        v = [as_number(e) for e in j.screw[3:]]
         if shift is not None:      # v' = v - c x w (Ad of the translation by -c)
             cx = [shift[1] * w[2] - shift[2] * w[1], shift[2] * w[0] - shift[0] * w[2],
                   shift[0] * w[1] - shift[1] * w[0]]

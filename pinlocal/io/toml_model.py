@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import os
 from dataclasses import replace
+from fractions import Fraction
 from typing import Any
-
-import sympy as sp
 
 try:  # Python >= 3.11
     import tomllib
@@ -18,7 +17,7 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
 from ..errors import ModelError
-from ..expr import is_exact, parse_number
+from ..expr import expand, free_symbols, is_exact, is_zero, parse_number
 from ..mechanism import JOINT_TYPES, Joint, Loop, Mechanism, Mimic, fundamental_cycles
 from ..screws import helical_screw, prismatic_screw, revolute_screw
 
@@ -53,7 +52,7 @@ def load_toml(path: str | os.PathLike) -> Mechanism:
     return mechanism_from_dict(data, source=path)
 
 
-def _vector(raw: Any, symbols: dict, where: str, size: int = 3) -> list[sp.Expr]:
+def _vector(raw: Any, symbols: dict, where: str, size: int = 3) -> list:
     if not isinstance(raw, list) or len(raw) != size:
         raise ModelError(f"{where}: expected a list of {size} numbers")
     return [parse_number(v, symbols, f"{where}[{i}]") for i, v in enumerate(raw)]
@@ -63,7 +62,7 @@ AXIS_UNIT_TOL = 1e-6
 """Floating axes with ``| |e| - 1 | <= AXIS_UNIT_TOL`` are normalised; beyond it they are refused."""
 
 
-def _unit_scale(axis: list[sp.Expr], where: str) -> sp.Expr:
+def _unit_scale(axis: list, where: str) -> Any:
     """The factor ``1 / |axis|`` that makes ``axis`` a unit vector (1 for exact unit axes).
 
     Exact (integer / rational) axes must be exactly unit: a square root cannot be
@@ -71,31 +70,31 @@ def _unit_scale(axis: list[sp.Expr], where: str) -> sp.Expr:
     length are normalised (rounded decimals such as ``0.70710678``); beyond it
     they are refused as a probable mistake.
     """
-    norm2 = sp.expand(sum(a * a for a in axis))
-    if norm2.free_symbols:
+    norm2 = expand(sum(a * a for a in axis))
+    if free_symbols(norm2):
         raise ModelError(f"{where}: axis must be numeric (parameters are allowed in points and screws only)")
-    if norm2.is_zero or float(norm2) < 1e-300:
+    if is_zero(norm2) or float(norm2) < 1e-300:
         raise ModelError(f"{where}: zero axis")
     if all(is_exact(a) for a in axis):
         if norm2 != 1:
             raise ModelError(f"{where}: axis is not a unit vector (|axis|^2 = {norm2}); "
                              "exact input cannot be normalised exactly (write it in decimals to have it normalised)")
-        return sp.Integer(1)
+        return Fraction(1)
     norm = float(norm2) ** 0.5
     if abs(norm - 1.0) > AXIS_UNIT_TOL:
         raise ModelError(f"{where}: axis is not a unit vector (|axis| = {norm:.9g}); floating axes are "
                          f"normalised only within {AXIS_UNIT_TOL:g} of unit length")
-    return sp.Float(1.0 / norm)
+    return 1.0 / norm
 
 
-def _normalised(scale: sp.Expr, where: str, notes: list) -> None:
+def _normalised(scale: Any, where: str, notes: list) -> None:
     """Record that a floating axis was rescaled by ``scale`` (a note of every analysis of the model)."""
     if float(scale) != 1.0:       # not a rank decision: did normalising change any digit
         notes.append(f"{where}: floating axis normalised (|axis| was {1.0 / float(scale):.12g}; "
                      f"accepted within {AXIS_UNIT_TOL:g} of unit length)")
 
 
-def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str, notes: list) -> list[sp.Expr]:
+def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str, notes: list) -> list:
     """The reference screw of one ``[[joint]]`` table (``screw`` or ``axis``/``point``/``pitch``), unit-normalised."""
     if "screw" in jr:
         if "axis" in jr or "point" in jr or "pitch" in jr:
@@ -103,15 +102,14 @@ def _joint_screw(jr: dict, jtype: str, symbols: dict, where: str, notes: list) -
         screw = _vector(jr["screw"], symbols, f"{where}.screw", 6)
         w = screw[:3]
         if jtype == "prismatic":
-            # is_zero, not != 0: a floating 0.0 is not equal to 0 in sympy >= 1.13
-            if not all(sp.expand(e).is_zero for e in w):
+            if not all(is_zero(e) for e in w):
                 raise ModelError(f"{where}.screw: a prismatic screw has zero angular part")
             scale = _unit_scale(screw[3:], f"{where}.screw")
         else:
             scale = _unit_scale(w, f"{where}.screw")
         if scale != 1:
             _normalised(scale, f"{where}.screw", notes)
-            screw = [sp.expand(e * scale) for e in screw]
+            screw = [expand(e * scale) for e in screw]
     else:
         if "axis" not in jr:
             raise ModelError(f"{where}.axis: missing (or give screw)")
@@ -148,7 +146,7 @@ def _actuated(jr: dict, where: str) -> bool:
     return act
 
 
-def _mimic_spec(jr: dict, jname: str, symbols: dict, where: str) -> tuple[str, sp.Expr, sp.Expr] | None:
+def _mimic_spec(jr: dict, jname: str, symbols: dict, where: str) -> tuple[str, Any, Any] | None:
     """``(leader name, multiplier, offset)`` of a joint table's ``mimic = {joint, multiplier, offset}``, or None.
 
     The joint's value is ``multiplier * x_leader + offset`` (URDF ``<mimic>``); the multiplier stays
@@ -173,9 +171,9 @@ def _mimic_spec(jr: dict, jname: str, symbols: dict, where: str) -> tuple[str, s
         raise ModelError(f"{where}.actuated: a mimic joint is driven by its leader '{leader}' (mark that one actuated)")
     a, b = (parse_number(raw.get(k, d), symbols, f"{where}.mimic.{k}") for k, d in (("multiplier", 1), ("offset", 0)))
     for k, v in (("multiplier", a), ("offset", b)):
-        if v.free_symbols:
+        if free_symbols(v):
             raise ModelError(f"{where}.mimic.{k}: must be a number (parameters are allowed in points and screws only)")
-    if a.is_zero:
+    if is_zero(a):
         raise ModelError(f"{where}.mimic.multiplier: 0 makes the joint fixed (leave the joint out instead)")
     return str(leader), a, b
 
@@ -278,13 +276,14 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
     params_raw = data.get("parameters", {})
     if not isinstance(params_raw, dict):
         raise ModelError(f"{source}: parameters: expected a table")
-    symbols: dict[str, sp.Symbol] = {}
-    values: dict[str, sp.Expr] = {}
+    symbols: dict = {}
+    values: dict = {}
     for pname, pval in params_raw.items():
         if not pname.isidentifier() or pname.startswith("_"):
             raise ModelError(f"{source}: parameters.{pname}: not a valid parameter name")
         if pname in [f"x{i}" for i in range(1, 1000)]:
             raise ModelError(f"{source}: parameters.{pname}: name clashes with a joint variable")
+        import sympy as sp           # a model with symbolic parameters: the only TOML that needs sympy
         symbols[pname] = sp.Symbol(pname)
         if isinstance(pval, str) and any(c.isalpha() or c == "_" for c in pval.replace("e", "").replace("E", "")):
             raise ModelError(f"{source}: parameters.{pname}: the default value must be a number, got '{pval}'")
@@ -332,7 +331,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         lim = _limits(jr, where)
         if lim is not None:
             limits[jname] = lim
-        parsed.append((Joint(jname, jtype, tuple(sp.expand(e) for e in screw), bodies), mimic))
+        parsed.append((Joint(jname, jtype, tuple(expand(e) for e in screw), bodies), mimic))
         names.append(jname)
     joints, mimics, refs = _split_mimics(parsed, source)
     mimics = [replace(m, limits=limits[m.name]) if m.name in limits else m for m in mimics]

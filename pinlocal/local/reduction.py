@@ -13,7 +13,6 @@ from typing import Any, Sequence
 
 import flint
 import numpy as np
-import sympy as sp
 
 from ..errors import ModelError
 from ..expansion import expand
@@ -38,7 +37,7 @@ def exact_jacobian(mechanism: Mechanism) -> flint.fmpq_mat:
     for l, loop in enumerate(mech.loops):
         for j, z in zip(loop.joints, mech.loop_reference_screws(l)):
             for c in range(6):
-                rows[6 * l + c][j] += to_fmpq(sp.sympify(z[c]))
+                rows[6 * l + c][j] += to_fmpq(z[c])
     return flint.fmpq_mat(rows) if rows else flint.fmpq_mat(0, mech.n)
 
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import sympy as sp
 
 from ..expansion import Expansion, poly_to_sympy
 from ..validate import one_line
@@ -64,6 +63,7 @@ def expansion_json(expansion: Expansion, tol: float = 0.0) -> dict:
 
 
 def _matrix_sympy(expansion: Expansion, l: int, k: int, tol: float) -> sp.Matrix:
+    import sympy as sp
     joints = expansion.mechanism.loops[l].joints
     s = expansion.partial_sum(l, k)
     rows = [[sp.factor(poly_to_sympy(expansion, s[a][b], joints, tol)) if expansion.exact
@@ -74,6 +74,7 @@ def _matrix_sympy(expansion: Expansion, l: int, k: int, tol: float) -> sp.Matrix
 
 def expansion_text(expansion: Expansion, tol: float = 0.0) -> str:
     """Partial sums ``T_1``, ``T_1 + T_2``, ... per loop, like the seed's display (df4bar)."""
+    import sympy as sp
     mech = expansion.mechanism
     out = [f"{one_line(mech.name)}: {mech.n} joints, {mech.gamma} loop(s), "
            f"{'exact' if expansion.exact else 'floating'} coefficients"]
@@ -94,6 +95,7 @@ def expansion_text(expansion: Expansion, tol: float = 0.0) -> str:
 
 def expansion_latex(expansion: Expansion, tol: float = 0.0) -> str:
     """LaTeX ``align*`` environment of the partial sums (for papers)."""
+    import sympy as sp
     mech = expansion.mechanism
     xs = sp.symbols(f"x1:{mech.n + 1}")
     names = {x: sp.Symbol(f"x_{{{i + 1}}}") for i, x in enumerate(xs)}

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import sympy as sp
 
 from ..minors import MinorsResult
 from ..validate import one_line
@@ -35,6 +34,7 @@ _ROW_NAMES = ("wx", "wy", "wz", "vx", "vy", "vz")
 
 def minor_sympy(result: MinorsResult, p: Any, nu: int) -> sp.Expr:
     """A differential as a sympy expression in ``x1..xn`` (and parameters), for display."""
+    import sympy as sp
     js = result.series
     if js.exact:
         gens = sp.symbols(f"x1:{js.mechanism.n + 1}") + tuple(sp.Symbol(s) for s in js.parameters)
@@ -49,6 +49,7 @@ def minor_sympy(result: MinorsResult, p: Any, nu: int) -> sp.Expr:
 
 def minors_text(result: MinorsResult) -> str:
     """The non-zero differentials per degree, each labelled by its rows and columns."""
+    import sympy as sp
     mech = result.series.mechanism
     names = [one_line(nm) for nm in mech.joint_names]
     lines = [f"{one_line(mech.name)}: {result.k}-minors of J ({6 * mech.gamma} x {mech.n}), "
