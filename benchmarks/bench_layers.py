@@ -83,18 +83,24 @@ def imports_sympy(root: str) -> bool:
     return bool(re.search(r"\|\s+sympy$", r.stderr, re.M))
 
 
-def measure(root: str, repeat: int, loop64: str) -> dict:
-    """The three ratios/values for the tree at ``root`` (best of ``repeat``)."""
-    model = os.path.join(root, "models", "double_watt.toml")
-    base, cli = [], []
+def measure(roots: list[tuple[str, str]], repeat: int, loop64: str) -> dict:
+    """The three ratios/values for every tree ``(name, root)``, best of ``repeat``, the trees interleaved."""
+    samples = {name: {"base": [], "cli": [], "ex": [], "an": []} for name, _ in roots}
     for _ in range(repeat):
-        base.append(_wall([sys.executable, "-c", "import numpy, flint"], root))
-        cli.append(_wall([sys.executable, "-m", "pinlocal.cli", "analyze", model], root))
-    ex = [_inproc("expand", model, 8, root)[0] for _ in range(repeat)]
-    an = [_inproc("analyze", model, 8, root)[0] for _ in range(repeat)]
-    dt, mb = _inproc("expand", loop64, 3, root)
-    return {"cli": (min(cli), min(base)), "analyze": (min(an), min(ex)), "memory": (mb, dt),
-            "sympy": imports_sympy(root)}
+        for name, root in roots:
+            model = os.path.join(root, "models", "double_watt.toml")
+            s = samples[name]
+            s["base"].append(_wall([sys.executable, "-c", "import numpy, flint"], root))
+            s["cli"].append(_wall([sys.executable, "-m", "pinlocal.cli", "analyze", model], root))
+            s["ex"].append(_inproc("expand", model, 8, root)[0])
+            s["an"].append(_inproc("analyze", model, 8, root)[0])
+    out = {}
+    for name, root in roots:
+        s = samples[name]
+        dt, mb = _inproc("expand", loop64, 3, root)
+        out[name] = {"cli": (min(s["cli"]), min(s["base"])), "analyze": (min(s["an"]), min(s["ex"])),
+                     "memory": (mb, dt), "sympy": imports_sympy(root)}
+    return out
 
 
 def _baseline_tree(ref: str, tmp: str) -> str:
@@ -129,11 +135,11 @@ def main(argv=None) -> int:
         roots = [("now", ROOT)]
         if args.baseline:
             roots.insert(0, (args.baseline, _baseline_tree(args.baseline, tmp)))
-        results = {name: measure(root, args.repeat, loop64) for name, root in roots}
+        results = measure(roots, args.repeat, loop64)
     stamp = datetime.date.today().isoformat()
     head = (f"Run: `python benchmarks/bench_layers.py{' --baseline ' + args.baseline if args.baseline else ''}` "
             f"({stamp}, {platform.machine()}, Python {platform.python_version()}; shared 2-core machine, "
-            f"best of {args.repeat}, fresh processes; both trees measured in this run).")
+            f"best of {args.repeat}, fresh processes; the trees measured interleaved in this run).")
     cols = [name for name, _ in roots]
     table = ["| target | " + " | ".join(f"{c}: measured | {c}: ratio / value" for c in cols) + " | goal | met |",
              "|---|" + "---|---|" * len(cols) + "---|---|"]

@@ -196,7 +196,8 @@ class Reduction:
         K, n, mech = self.order, self.n, self.mechanism
         R = self.ring(K)
         R._joint = [_rewrap(x, R) for x in self._xs]
-        e = expand(mech, K, q=self.q, ring=R, screw_order=K, check_closure=False)
+        # order 1: only the screw differentials d^a S (a <= K) are needed, not d^k f (eq. dkf)
+        e = expand(mech, 1, q=self.q, ring=R, screw_order=K, check_closure=False)
         zero = flint.fmpq(0) if self.exact else 0.0
         Ju: list[list] = [[0] * n for _ in range(6 * mech.gamma)]
         C0: list[list] = [[zero] * n for _ in range(6 * mech.gamma)]
