@@ -145,7 +145,7 @@ def leibniz_coefficient(a: Sequence[int]) -> int:
     return factorial(sum(a)) // prod(factorial(x) for x in a)
 
 
-def seed_coefficient(a: Sequence[int]) -> sp.Rational:
+def seed_coefficient(a: Sequence[int]) -> Any:
     """The coefficient as printed in the seed's eq. dm: ``nu! / (a_k! n_1! ... n_nu!)``."""
     import sympy as sp
     nu = sum(a)

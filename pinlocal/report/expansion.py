@@ -62,7 +62,7 @@ def expansion_json(expansion: Expansion, tol: float = 0.0) -> dict:
             "parameters": _params(expansion), "exact": expansion.exact, "loops": loops}
 
 
-def _matrix_sympy(expansion: Expansion, l: int, k: int, tol: float) -> sp.Matrix:
+def _matrix_sympy(expansion: Expansion, l: int, k: int, tol: float) -> Any:
     import sympy as sp
     joints = expansion.mechanism.loops[l].joints
     s = expansion.partial_sum(l, k)

@@ -32,7 +32,7 @@ def minors_json(result: MinorsResult) -> dict:
 _ROW_NAMES = ("wx", "wy", "wz", "vx", "vy", "vz")
 
 
-def minor_sympy(result: MinorsResult, p: Any, nu: int) -> sp.Expr:
+def minor_sympy(result: MinorsResult, p: Any, nu: int) -> Any:
     """A differential as a sympy expression in ``x1..xn`` (and parameters), for display."""
     import sympy as sp
     js = result.series
