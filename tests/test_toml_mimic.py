@@ -18,6 +18,7 @@ import pytest
 import sympy as sp
 
 import pinlocal
+from pinlocal.expr import is_exact
 from pinlocal.analysis import analyze
 from pinlocal.cli import main
 from pinlocal.errors import ModelError
@@ -72,7 +73,7 @@ def test_toml_mimic_is_read_as_a_coupling_exactly(tmp_path):
     assert m.n == 4 and m.joint_names == ["1", "2", "3", "4"] and m.exact
     (mi,) = m.mimics
     assert (mi.name, mi.leader, mi.multiplier, mi.offset, mi.bodies) == ("5", LEADER, A, 0.25, ("d", "ground"))
-    assert isinstance(mi.multiplier, sp.Rational)            # exact rationals stay exact
+    assert is_exact(mi.multiplier)                           # exact rationals stay exact (Fraction, no float)
     assert m.loops[0].joints == (0, 1, 2, 3, 1) and m.loops[0].mimic == (-1, -1, -1, -1, 0)
 
 
