@@ -337,3 +337,41 @@ def test_splitting_lemma_for_a_degenerate_quadratic_part(exact):
     # y1^2 + z1^2 z2^2: h semidefinite with real zeros: refused
     with pytest.raises(UnsupportedError):
         germ(_e([{(2, 0, 0): 1, (0, 2, 2): 1}], exact), 3, 6, exact)
+
+
+def _k33_toml(A, B) -> str:
+    # bars as bodies, two coaxial revolute joints at every vertex (three bars meet there); bar a1b1 is the ground
+    bar = lambda i, j: "ground" if (i, j) == (0, 0) else f"a{i + 1}b{j + 1}"
+    text = 'name = "K33"\n\n'
+    for i, (x, y) in enumerate(A):
+        for k in range(2):
+            text += (f'[[joint]]\nname = "a{i + 1}_{k + 1}"\naxis = [0, 0, 1]\npoint = [{x}, {y}, 0]\n'
+                     f'bodies = ["{bar(i, k)}", "{bar(i, k + 1)}"]\n\n')
+    for j, (x, y) in enumerate(B):
+        for k in range(2):
+            text += (f'[[joint]]\nname = "b{j + 1}_{k + 1}"\naxis = [0, 0, 1]\npoint = [{x}, {y}, 0]\n'
+                     f'bodies = ["{bar(k, j)}", "{bar(k + 1, j)}"]\n\n')
+    return text
+
+
+def test_collinear_k33_with_four_kernel_coordinates_is_rigid_exactly(tmp_path):
+    # The issue's K3,3: all six vertices on one line.  Hand count: the first-order flexes are the velocities
+    # normal to the line (6) minus the two trivial ones (translation, rotation): 4 kernel coordinates.
+    xa, xb = [0, 1, 3], [4, 6, 9]
+    f = tmp_path / "k33_collinear.toml"
+    f.write_text(_k33_toml([(x, 0) for x in xa], [(x, 0) for x in xb]))
+    a = analyze(pinlocal.load(str(f)))
+    assert a.exact and a.max_rank == 12 and a.rank == 8 and a.differential_dof == a.reduction.d == 4
+    assert (a.type, a.local_dof) == ("isolated", 0) and a.certified
+
+    # Independent reference (sympy, not the engine): second-order rigidity of a collinear framework.  With
+    # normal velocities p and second-order along-line terms w, bar ab needs (p_a - p_b)^2 + 2 (x_a - x_b)(w_a - w_b)
+    # = 0; w exists iff sum_cycle +-(p_a - p_b)^2 / (x_a - x_b) = 0 on the 4 independent cycles a1 b1 a_i b_j.
+    # p_a1 = p_a2 = 0 removes the trivial flexes.  A zero-dimensional homogeneous ideal has only the zero
+    # solution, over C and so over R: the flat K3,3 is second-order rigid, hence an isolated point of V.
+    import sympy as sp
+    pa = [0, 0, sp.Symbol("p3")]
+    pb = list(sp.symbols("q1:4"))
+    e = lambda i, j: (pa[i] - pb[j]) ** 2 / sp.Integer(xa[i] - xb[j])
+    forms = [sp.expand(e(0, 0) - e(i, 0) + e(i, j) - e(0, j)) for i in (1, 2) for j in (1, 2)]
+    assert sp.groebner(forms, pa[2], *pb, order="grevlex").is_zero_dimensional
