@@ -20,7 +20,9 @@ def test_readme_python_api_example_runs(monkeypatch):
     assert lines[0] == "-L*x1 - 2*L*x2 - L*x3"
     assert lines[1].startswith("bifurcation 1")
     assert any(line.startswith("cusp 0") for line in lines)
-    assert lines[-1] == "4 80"
+    assert lines[-2] == "4 80"
+    # the report layer prints what the CLI prints: JSON type and the text's first line (the model's name)
+    assert lines[-1] == "bifurcation Planar 4-bar in its folded configuration: 4 joints, 1 loop(s), exact"
 
 
 def test_readme_actuation_example_runs(monkeypatch):
