@@ -1,4 +1,4 @@
-"""Actuation analysis: do the inputs control the linkage at q0, and what do locked actuators allow (SPEC 5.2).
+"""Actuation analysis: do the inputs control the linkage at q0, and what do locked actuators allow (docs/json.md: analyze).
 
 First order (velocity equations of Gosselin & Angeles 1990 and Zlatanov, Fenton & Benhabib 1995)
 on ``K = ker J(q0)`` (seed eq. J).  With ``E`` the selector of the input rates and ``O`` the map
@@ -9,7 +9,7 @@ on ``K = ker J(q0)`` (seed eq. J).  With ``E`` the selector of the input rates a
 * ``passive_dof = dim ker[J; E]`` (the motions with every input fixed);
 * ``idle = dim ker[J; E; O]`` (moving neither inputs nor outputs);
 * type I measure ``dim ker[J; O] - idle`` (input rates possible with the outputs fixed),
-  type II measure ``passive_dof`` (SPEC: beyond its generic value).
+  type II measure ``passive_dof`` (documented: beyond its generic value).
 
 The generic values are the same dimensions at points of ``V`` near ``q0``, found by projecting
 points of the local parametrisation (:class:`pinlocal.local.Reduction`) or of the half-branches onto the
@@ -298,7 +298,7 @@ class LockedAnalysis:
     local_dof : int
         Real local dimension of its configuration space at q0 (idle motions included).
     type : str
-        Its germ type (SPEC 5.2 ``type``), or ``"undetermined"``.
+        Its germ type (``type`` in docs/json.md), or ``"undetermined"``.
     rigidity_order : int or None
         When the extra first-order motion is not finite: the order ``i`` of the first ``K^i`` (seed eq.
         Ki) whose dimension is back at the generic value (2 = shaky); ``None`` otherwise.
@@ -376,7 +376,7 @@ def _constrained(mech: Mechanism, q, first_dim: int, generic: int, idle_basis: n
 
 @dataclass(frozen=True)
 class Actuation:
-    """The ``actuation`` object of SPEC 5.2 and what it rests on.
+    """The ``actuation`` object of ``analyze --json`` (docs/json.md) and what it rests on.
 
     ``at`` and ``generic`` are the :class:`FirstOrder` dimensions at q0 and at nearby points of V;
     ``locked`` / ``welded`` the higher-order analyses with inputs locked / outputs welded;
@@ -607,7 +607,7 @@ def _welded_extra(mech: Mechanism, q, ref, outs: Sequence[Output], tol: float) -
 def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int | None = None,
             tol: float | None = None, *, inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None,
             with_strata: bool = True) -> Analysis:
-    """:func:`pinlocal.analysis.analyze` plus the actuation analysis (``Analysis.actuation``, SPEC 5.2).
+    """:func:`pinlocal.analysis.analyze` plus the actuation analysis (``Analysis.actuation``, docs/json.md: analyze).
 
     ``inputs`` (joint names) override the model's actuated joints; ``outputs`` name output bodies
     (robots: URDF links / frames, MJCF bodies; screw models: TOML body names).  Without inputs
@@ -665,7 +665,7 @@ def self_motions(act: Actuation, steps: int = 30, step_size: float = 0.025) -> l
 # ----------------------------------------------------------------------------- output
 
 def actuation_json(act: Actuation | None) -> dict | None:
-    """The SPEC 5.2 ``actuation`` object (``None`` without inputs)."""
+    """The ``actuation`` object of ``analyze --json`` (docs/json.md) (``None`` without inputs)."""
     if act is None:
         return None
     has_out = bool(act.outputs)

@@ -1,4 +1,4 @@
-"""Local mobility and singularity analysis at a configuration (SPEC 5.2, seed sections 2-4).
+"""Local mobility and singularity analysis at a configuration (docs/json.md: analyze, seed sections 2-4).
 
 :func:`analyze` combines
 
@@ -107,7 +107,7 @@ class Branch:
 
 @dataclass(frozen=True)
 class Singularity:
-    """The seed's three singularity notions at ``q0`` (section 2), the ``singularity`` object of SPEC 5.2.
+    """The seed's three singularity notions at ``q0`` (section 2), the ``singularity`` object of ``analyze --json`` (docs/json.md).
 
     Attributes
     ----------
@@ -131,7 +131,7 @@ class Singularity:
 
 @dataclass(frozen=True)
 class Analysis:
-    """Result of :func:`analyze` (the fields of SPEC 5.2 and the objects behind them)."""
+    """Result of :func:`analyze` (the fields of docs/json.md: analyze and the objects behind them)."""
 
     mechanism: Mechanism
     q: np.ndarray | None
@@ -161,7 +161,7 @@ class Analysis:
     units: Units | None = None
     label: str = "q0"
     tolerances: Tolerances = Tolerances()
-    actuation: Any = None          # pinlocal.actuation.Actuation when inputs are known (SPEC 5.2)
+    actuation: Any = None          # pinlocal.actuation.Actuation when inputs are known (docs/json.md: analyze)
 
     def _repr_html_(self) -> str:
         """Notebooks show an analysis as its summary table (:func:`pinlocal.report.analysis_html`).
@@ -317,7 +317,7 @@ def _series_germ(mech: Mechanism, q: np.ndarray | None, order: int | None, tols:
 
 def analyze(mechanism: Mechanism, q: Sequence[float] | None = None, order: int | None = None,
             tol: "float | Tolerances | None" = None, *, with_strata: bool = True) -> Analysis:
-    """Local analysis of ``V`` at ``q`` (SPEC 5.2).
+    """Local analysis of ``V`` at ``q`` (docs/json.md: analyze).
 
     Parameters
     ----------

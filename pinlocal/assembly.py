@@ -1,4 +1,4 @@
-"""Assembly: a closed configuration near a given one (SPEC 4.3, ``--assemble``).
+"""Assembly: a closed configuration near a given one (README: Robots, ``--assemble``).
 
 Robots exported from CAD are not closed at ``q = 0``.  :func:`assemble`
 solves ``f_l(q) = I`` for all loops by nonlinear least squares

@@ -9,7 +9,7 @@ placement is the product of exponentials along its tree path,
 A to its B), so that
 
 * the world screw of joint ``j`` at ``q`` is ``S_j(q) = Ad_{P_A(q)} Y_j`` (seed eq. Si, spatial);
-* the twist of body ``b`` (omega first, world frame, SPEC 2) is ``V_b = sum_{k in path(b)} s_k S_k(q) dq_k``.
+* the twist of body ``b`` (omega first, world frame, README: omega-first convention) is ``V_b = sum_{k in path(b)} s_k S_k(q) dq_k``.
 
 Mimic joints (``x_m = a x_j + b``) are edges of the graph too: a path crossing one has the factor
 ``exp(s a x_j hat(Y_m))`` there (chain rule), so its screw enters the twist in the column of its leader

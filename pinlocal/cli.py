@@ -1,6 +1,6 @@
 """Command line: ``pinlocal expand | analyze | minors | check | show | plot | scan``.
 
-Every command takes any model input of SPEC section 4.  Invalid input exits
+Every command takes any model input described in the README ("Model formats").  Invalid input exits
 with status 2 and one line on stderr naming the file and the field; no
 traceback is ever printed (set ``PINLOCAL_DEBUG=1`` to see one).
 """

@@ -1,4 +1,4 @@
-"""Model numbers: safe parsing of the arithmetic strings allowed in model files (SPEC 4.1), and their kinds.
+"""Model numbers: safe parsing of the arithmetic strings allowed in model files (README: TOML screw model), and their kinds.
 
 Only numbers, parameter names, ``+ - * /`` and parentheses are accepted.
 The string is parsed with :mod:`ast` (which never executes anything) and

@@ -4,7 +4,7 @@ A :class:`Mechanism` is what the linkage *is* (like Pinocchio's ``Model``);
 it never changes during a computation.  Expansions, local systems and
 analyses are separate result objects computed from it.
 
-Conventions (SPEC section 2): joint screws ``Y_i`` are omega first and given
+Conventions (as in the README): joint screws ``Y_i`` are omega first and given
 in the world frame at the reference configuration ``q = 0``; loop ``l`` is
 an ordered list of joints with traversal signs ``s_j`` and
 ``f_l(q) = prod_j exp(s_j q_j hat(Y_j))`` (seed eq. f, fl).  The

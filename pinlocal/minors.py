@@ -21,7 +21,7 @@ On the seed's 4-bar the two coincide (the terms that differ vanish there),
 which is why its printed lists are reproduced either way.  ``coefficient="seed"``
 evaluates the printed formula for comparison.
 
-The seed's 4-bar lists ("Analysis of L_i"), with the mirrored screws of SPEC 2: they are the
+The seed's 4-bar lists ("Analysis of L_i"), with the mirrored screws (omega first, as in the README): they are the
 3-minors (the text says "2-minors") of the three rows ``w_z, v_x, v_y`` that are not identically
 zero, one per column triple.  ``d m`` matches exactly and in the printed order (column triples
 123, 124, 134, 234); ``d^3 m`` matches exactly as a set, the printed list giving the last two
@@ -600,7 +600,7 @@ class Minor:
 
 @dataclass(frozen=True)
 class MinorsResult:
-    """Differentials of the ``k``-minors of ``J`` at ``q0`` (seed eq. dm), SPEC 5.3.
+    """Differentials of the ``k``-minors of ``J`` at ``q0`` (seed eq. dm), docs/json.md: minors.
 
     Attributes
     ----------
@@ -661,7 +661,7 @@ def minor_differentials(mechanism: Mechanism, k: int, order: int, *, q: Sequence
 
     Examples
     --------
-    The seed's 4-bar (mirrored screws, SPEC 6): first differentials of the 3-minors.
+    The seed's 4-bar (mirrored screws, omega first): first differentials of the 3-minors.
 
     >>> import pinlocal
     >>> r = minor_differentials(pinlocal.load(pinlocal.model_path("four_bar")), 3, 1)

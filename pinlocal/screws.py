@@ -1,4 +1,4 @@
-"""se(3) screw algebra in omega-first coordinates (SPEC section 2).
+"""se(3) screw algebra in omega-first coordinates (the README's omega-first convention).
 
 Conventions, stated once for the whole package:
 

@@ -321,7 +321,7 @@ def stratum_equations(reduction: Any, S_u: Sequence[Sequence[Any]], r: int, k: i
 
 @dataclass(frozen=True)
 class StrataResult:
-    """Rank strata of ``V`` at ``q0`` (SPEC 5.2 ``rank_strata`` and ``singularity.kinematic``).
+    """Rank strata of ``V`` at ``q0`` (docs/json.md: analyze ``rank_strata`` and ``singularity.kinematic``).
 
     Attributes
     ----------

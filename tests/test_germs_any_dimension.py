@@ -300,10 +300,8 @@ def test_exact_lowest_forms_without_real_zero_are_decided_exactly():
     assert no_common_real_zero([{(2, 0, 0): F(1)}, {(0, 2, 0): F(1), (1, 1, 0): F(1)}], 3) is False
 
 
-def test_k33_on_two_lines_is_rigid(tmp_path):
-    # K3,3 with each part on a line (six points on a degenerate conic: infinitesimally flexible),
-    # bars as bodies and coaxial revolute joints at the vertices: rigid, decided exactly
-    A, B = [(0, 0), (1, 0), (3, 0)], [(0, 1), (2, 1), (5, 1)]
+def _k33_toml(A, B) -> str:
+    # bars as bodies, two coaxial revolute joints at every vertex (three bars meet there); bar a1b1 is the ground
     bar = lambda i, j: "ground" if (i, j) == (0, 0) else f"a{i + 1}b{j + 1}"
     text = 'name = "K33"\n\n'
     for i, (x, y) in enumerate(A):
@@ -314,6 +312,13 @@ def test_k33_on_two_lines_is_rigid(tmp_path):
         for k in range(2):
             text += (f'[[joint]]\nname = "b{j + 1}_{k + 1}"\naxis = [0, 0, 1]\npoint = [{x}, {y}, 0]\n'
                      f'bodies = ["{bar(k, j)}", "{bar(k + 1, j)}"]\n\n')
+    return text
+
+
+def test_k33_on_two_lines_is_rigid(tmp_path):
+    # K3,3 with each part on a line (six points on a degenerate conic: infinitesimally flexible),
+    # bars as bodies and coaxial revolute joints at the vertices: rigid, decided exactly
+    text = _k33_toml([(0, 0), (1, 0), (3, 0)], [(0, 1), (2, 1), (5, 1)])
     f = tmp_path / "k33.toml"
     f.write_text(text)
     a = analyze(pinlocal.load(str(f)))
@@ -337,21 +342,6 @@ def test_splitting_lemma_for_a_degenerate_quadratic_part(exact):
     # y1^2 + z1^2 z2^2: h semidefinite with real zeros: refused
     with pytest.raises(UnsupportedError):
         germ(_e([{(2, 0, 0): 1, (0, 2, 2): 1}], exact), 3, 6, exact)
-
-
-def _k33_toml(A, B) -> str:
-    # bars as bodies, two coaxial revolute joints at every vertex (three bars meet there); bar a1b1 is the ground
-    bar = lambda i, j: "ground" if (i, j) == (0, 0) else f"a{i + 1}b{j + 1}"
-    text = 'name = "K33"\n\n'
-    for i, (x, y) in enumerate(A):
-        for k in range(2):
-            text += (f'[[joint]]\nname = "a{i + 1}_{k + 1}"\naxis = [0, 0, 1]\npoint = [{x}, {y}, 0]\n'
-                     f'bodies = ["{bar(i, k)}", "{bar(i, k + 1)}"]\n\n')
-    for j, (x, y) in enumerate(B):
-        for k in range(2):
-            text += (f'[[joint]]\nname = "b{j + 1}_{k + 1}"\naxis = [0, 0, 1]\npoint = [{x}, {y}, 0]\n'
-                     f'bodies = ["{bar(k, j)}", "{bar(k + 1, j)}"]\n\n')
-    return text
 
 
 def test_collinear_k33_with_four_kernel_coordinates_is_rigid_exactly(tmp_path):

@@ -1,4 +1,4 @@
-"""Model readers: TOML screw models, URDF + closure YAML, MJCF, Pinocchio models (SPEC 4)."""
+"""Model readers: TOML screw models, URDF + closure YAML, MJCF, Pinocchio models (README: Model formats)."""
 from __future__ import annotations
 
 import os
@@ -13,8 +13,8 @@ __all__ = ["load", "load_toml"]
 def load(path: str | os.PathLike, **options) -> Mechanism:
     """Read a model file, choosing the reader by extension.
 
-    ``.toml``: screw model (SPEC 4.1); ``.urdf``: URDF with a closure YAML
-    sidecar (SPEC 4.2, option ``closures=``); ``.xml``/``.mjcf``: MJCF (SPEC 4.3).
+    ``.toml``: screw model (README: TOML screw model); ``.urdf``: URDF with a closure YAML
+    sidecar (README: Robots, option ``closures=``); ``.xml``/``.mjcf``: MJCF (README: Robots).
     """
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()

@@ -1,4 +1,4 @@
-"""Output frames of robots: Pinocchio frame Jacobians in the mechanism's joint variables (SPEC 2, 4.2).
+"""Output frames of robots: Pinocchio frame Jacobians in the mechanism's joint variables (README: omega-first convention; Robots).
 
 ``pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.WORLD)`` gives the spatial twist of
 a frame's body, LINEAR first, as a function of Pinocchio's velocity vector.  :func:`frame_jacobian`

@@ -1,4 +1,4 @@
-"""MJCF models through Pinocchio's MJCF parser (SPEC 4.3).
+"""MJCF models through Pinocchio's MJCF parser (README: Robots).
 
 ``pin.buildModelAndLegacyConstraintsFromMJCF`` reads the kinematic tree and
 the ``<equality>`` section: ``<connect>`` is a ``3d`` closure (a point of

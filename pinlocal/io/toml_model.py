@@ -1,4 +1,4 @@
-"""Loader of the TOML screw model (SPEC 4.1).
+"""Loader of the TOML screw model (README: TOML screw model).
 
 Numbers may be integers, floats, rational strings (``"-3/2"``) or arithmetic
 of parameters and numbers (``"2*L"``); strings are parsed by
@@ -27,6 +27,13 @@ _JOINT_KEYS = {"name", "type", "axis", "point", "screw", "pitch", "bodies", "act
 _MIMIC_KEYS = {"joint", "multiplier", "offset"}
 _LOOP_KEYS = {"name", "joints"}
 _TOP_KEYS = {"name", "description", "parameters", "joint", "loop"}
+
+
+def _known_fields(table: dict, allowed: set[str], where: str, what: str = "field") -> None:
+    """Refuse the first unknown key of ``table`` in one line naming ``where`` and the allowed keys."""
+    extra = set(table) - set(allowed)
+    if extra:
+        raise ModelError(f"{where}: unknown {what} '{sorted(extra)[0]}' (expected {', '.join(sorted(allowed))})")
 
 
 def load_toml(path: str | os.PathLike) -> Mechanism:
@@ -158,10 +165,7 @@ def _mimic_spec(jr: dict, jname: str, symbols: dict, where: str) -> tuple[str, A
         return None
     if not isinstance(raw, dict):
         raise ModelError(f'{where}.mimic: expected a table {{ joint = "...", multiplier = ..., offset = ... }}')
-    extra = set(raw) - _MIMIC_KEYS
-    if extra:
-        raise ModelError(f"{where}.mimic: unknown field '{sorted(extra)[0]}' "
-                         f"(expected {', '.join(sorted(_MIMIC_KEYS))})")
+    _known_fields(raw, _MIMIC_KEYS, f"{where}.mimic")
     leader = raw.get("joint")
     if not isinstance(leader, (str, int)) or isinstance(leader, bool):
         raise ModelError(f"{where}.mimic.joint: expected the name of the joint it follows")
@@ -223,9 +227,7 @@ def _explicit_loops(loops_raw: object, names: list[str], refs: list[tuple[int, i
             raise ModelError(f"{where}: expected a table")
         lname = str(lr.get("name", f"L{k + 1}"))
         where = f"{source}: loop '{lname}'"
-        extra = set(lr) - _LOOP_KEYS
-        if extra:
-            raise ModelError(f"{where}: unknown field '{sorted(extra)[0]}'")
+        _known_fields(lr, _LOOP_KEYS, where)
         seq = lr.get("joints")
         if not isinstance(seq, list) or len(seq) < 2:
             raise ModelError(f"{where}.joints: expected a list of at least two joint names")
@@ -262,13 +264,10 @@ def _limits(jr: dict, where: str) -> tuple[float, float] | None:
 
 
 def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
-    """Build a :class:`Mechanism` from the parsed TOML document (see SPEC 4.1)."""
+    """Build a :class:`Mechanism` from the parsed TOML document (see README: TOML screw model)."""
     if not isinstance(data, dict):
         raise ModelError(f"{source}: not a TOML table")
-    extra = set(data) - _TOP_KEYS
-    if extra:
-        raise ModelError(f"{source}: unknown top-level field '{sorted(extra)[0]}' "
-                         f"(expected {', '.join(sorted(_TOP_KEYS))})")
+    _known_fields(data, _TOP_KEYS, source, "top-level field")
     name = data.get("name", os.path.splitext(os.path.basename(source))[0])
     if not isinstance(name, str):
         raise ModelError(f"{source}: name: expected a string")
@@ -301,9 +300,7 @@ def mechanism_from_dict(data: dict, source: str = "<dict>") -> Mechanism:
         where = f"{source}: joint[{k + 1}]"
         if not isinstance(jr, dict):
             raise ModelError(f"{where}: expected a table")
-        extra = set(jr) - _JOINT_KEYS
-        if extra:
-            raise ModelError(f"{where}: unknown field '{sorted(extra)[0]}'")
+        _known_fields(jr, _JOINT_KEYS, where)
         jname = jr.get("name", str(k + 1))
         if not isinstance(jname, (str, int)) or isinstance(jname, bool):
             raise ModelError(f"{where}.name: expected a string")

@@ -1,4 +1,4 @@
-"""URDF kinematic tree + loop-closure YAML (SPEC 4.2).
+"""URDF kinematic tree + loop-closure YAML (README: Robots).
 
 The URDF is parsed by Pinocchio (``pin.buildModelFromUrdf``): revolute,
 continuous and prismatic joints are lower pairs, fixed joints are merged
@@ -226,7 +226,7 @@ def _precheck(path: str, fix_base: bool = False) -> dict[str, tuple[str, float, 
 
 def load_urdf(path: str | os.PathLike, closures: str | os.PathLike | None = None,
               fix_base: bool = False) -> Mechanism:
-    """Read a URDF and its closure YAML as a :class:`Mechanism` (SPEC 4.2).
+    """Read a URDF and its closure YAML as a :class:`Mechanism` (README: Robots).
 
     Parameters
     ----------

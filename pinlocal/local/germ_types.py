@@ -116,7 +116,7 @@ class SplitGerm(Germ):
     Attributes
     ----------
     components : tuple of dict
-        ``{"dimension": int, "smooth": bool}`` per local irreducible piece (SPEC 5.2).
+        ``{"dimension": int, "smooth": bool}`` per local irreducible piece (docs/json.md: analyze).
     method : str
         ``"morse"`` (finitely determined: certified by the lowest forms), ``"sheets"``, ``"union"``
         or ``"product"`` (through the truncation order: to be confirmed on the true ``V``).
@@ -138,7 +138,7 @@ class SplitGerm(Germ):
 
 
 def germ_components(g: Germ) -> list[dict]:
-    """Local irreducible pieces ``(dimension, smooth)`` of a germ (SPEC 5.2 ``components``).
+    """Local irreducible pieces ``(dimension, smooth)`` of a germ (``components`` in docs/json.md).
 
     A real analytic curve germ is a union of irreducible branches, each made of two real
     half-branches (it is homeomorphic to a line through 0), smooth or not.

@@ -1,4 +1,4 @@
-"""Rendering of analyses: the JSON document (SPEC 5.2), the text summary and the notebook table.
+"""Rendering of analyses: the JSON document (docs/json.md: analyze), the text summary and the notebook table.
 
 Every function takes an :class:`pinlocal.analysis.Analysis` and only reads its fields.  This
 module deliberately does not import :mod:`pinlocal.analysis` (not even for type hints):
@@ -20,7 +20,7 @@ Analysis = Any    # pinlocal.analysis.Analysis (not imported: see the module doc
 
 
 def analysis_json(a: Analysis) -> dict:
-    """The SPEC 5.2 document."""
+    """The ``analyze --json`` document (docs/json.md)."""
     m = a.mechanism
     return {"model": m.name, "joints": m.n, "joint_names": m.joint_names, "loops": m.gamma,
             "exact": bool(a.exact), "closure_residual": float(a.closure_residual),

@@ -1,4 +1,4 @@
-"""Rendering of expansions: polynomials as JSON term lists, text and LaTeX (SPEC 5.1).
+"""Rendering of expansions: polynomials as JSON term lists, text and LaTeX (docs/json.md: expand).
 
 JSON polynomials are lists of ``[exponents, coefficient]`` pairs; exponents
 have one integer per joint variable followed by one per symbolic parameter;
@@ -26,7 +26,7 @@ def format_coefficient(c: Any, exact: bool) -> str:
 
 
 def poly_terms_json(expansion: Expansion, c: Any, joints: Sequence[int], tol: float = 0.0) -> list:
-    """One polynomial of ``expansion`` as SPEC's ``[[exponents, coefficient], ...]``."""
+    """One polynomial of ``expansion`` as the documented ``[[exponents, coefficient], ...]``."""
     ring = expansion.ring
     if ring.exact:
         terms = ring.terms(c)
@@ -46,7 +46,7 @@ def _params(expansion: Expansion) -> list[str]:
 
 
 def expansion_json(expansion: Expansion, tol: float = 0.0) -> dict:
-    """The SPEC 5.1 document: Taylor terms ``T_k = (1/k!) d^k f_l`` per loop, as 4x4 matrices."""
+    """The ``expand --json`` document (docs/json.md): Taylor terms ``T_k = (1/k!) d^k f_l`` per loop, as 4x4 matrices."""
     mech = expansion.mechanism
     loops = []
     for l, loop in enumerate(mech.loops):

@@ -1,4 +1,4 @@
-"""Rendering of minor differentials: the JSON document (SPEC 5.3) and the text listing."""
+"""Rendering of minor differentials: the JSON document (docs/json.md: minors) and the text listing."""
 from __future__ import annotations
 
 from typing import Any
@@ -19,7 +19,7 @@ def _terms_json(result: MinorsResult, p: Any, atol: float) -> list:
 
 
 def minors_json(result: MinorsResult) -> dict:
-    """SPEC 5.3 document; also ``formed`` (minors actually formed) and ``exact``."""
+    """The ``minors --json`` document (docs/json.md); also ``formed`` (minors actually formed) and ``exact``."""
     diffs = []
     for nu in range(1, result.order + 1):
         atol = result.zero_atol.get(nu, 0.0)

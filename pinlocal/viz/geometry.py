@@ -11,7 +11,7 @@ combinatorially:
   side); a union-find over these identifications, plus "every loop starts and
   ends on the ground", gives the bodies.
 
-Placements (SPEC 2, seed eq. f): with reference screws ``Y_j`` in the world
+Placements (README: omega-first convention, seed eq. f): with reference screws ``Y_j`` in the world
 frame at ``q = 0``, a body reached from the ground along a path of joints
 has placement ``g(q) = prod exp(+-q_j hat(Y_j))`` along the path (``+`` when
 the path passes the joint from A to B), so every body is drawn at

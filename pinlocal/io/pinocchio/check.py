@@ -1,4 +1,4 @@
-"""The Pinocchio cross-check (SPEC 2): the engine's screws and loop transforms against Pinocchio's.
+"""The Pinocchio cross-check (README: omega-first convention): the engine's screws and loop transforms against Pinocchio's.
 
 Verification, not I/O; it lives beside the reader because it needs exactly what the reader builds
 (the :class:`~pinlocal.io.pinocchio.robot.RobotModel` behind a robot, or the chains of
@@ -92,7 +92,7 @@ def _random_configurations(mech: Mechanism, samples: int, seed: int, scale: floa
 
 def check(mech: Mechanism, samples: int = 20, seed: int = 0, q: Sequence[float] | None = None,
           tol: float | None = None) -> CheckResult:
-    """Cross-check the engine's screws and loop transforms against Pinocchio (SPEC 2).
+    """Cross-check the engine's screws and loop transforms against Pinocchio (README: omega-first convention).
 
     At ``q`` (default ``mech.q0``) and at ``samples`` random configurations:
 

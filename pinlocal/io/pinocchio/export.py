@@ -36,7 +36,7 @@ class ChainModel:
         Loop ``l`` is a chain from the universe whose ``k``-th joint has the
         world screw ``s_j Y_j`` at ``q = 0`` (joints shared by loops appear
         once per loop); its last joint carries frame ``end_frames[l]`` with
-        world placement ``f_l(q)`` (SPEC 2, seed eq. fl).
+        world placement ``f_l(q)`` (README: omega-first convention, seed eq. fl).
     chains : tuple of tuple of int
         Pinocchio joint ids of each loop, in loop order.
     end_frames : tuple of int

@@ -1,4 +1,4 @@
-"""Pinocchio models as mechanisms: :func:`from_pinocchio` (SPEC 4.3).
+"""Pinocchio models as mechanisms: :func:`from_pinocchio` (README: Robots).
 
 ``from_pinocchio(model, constraint_models)`` turns a kinematic tree
 (``pin.Model``) plus loop-closure constraints into a :class:`Mechanism`:
@@ -22,7 +22,7 @@
   two frames coincide; the joints above the common ancestor cancel.
   A ``3d`` closure (only the origins coincide) gets a spherical joint at
   frame B's origin: three revolute joints ``<loop>_sx``, ``_sy``, ``_sz``
-  along the world axes, after which the closure is rigid (SPEC 2).
+  along the world axes, after which the closure is rigid (README: omega-first convention).
 * other joints (free-flyer, planar, translation, ellipsoid, composite)
   are refused with one line naming the joint; mimic joints become
   ``Mechanism.mimics``.
@@ -242,7 +242,7 @@ def _closure_loops(model, data, bodies, t: _Tree, constraint_models, closure_nam
         MB = MB0
         if kind == "3d":
             # spherical joint at B's origin, axes along the world axes; the
-            # frame after it starts with A's orientation (SPEC 2)
+            # frame after it starts with A's orientation (README: omega-first convention)
             p = MB0[:3, 3]
             sph = []
             prev = bodies[j2]
@@ -344,7 +344,7 @@ def from_pinocchio(model, constraint_models: Sequence[Any] = (), name: str | Non
                    closure_names: Sequence[tuple[str, str]] | None = None,
                    geometry: Callable[[Any], Any] | None = None, exact: bool | None = None,
                    mimic: dict | None = None, fix_base: bool = False, tolerances: Tolerances | None = None) -> Mechanism:
-    """Mechanism of a ``pin.Model`` with loop-closure constraints (SPEC 4.3).
+    """Mechanism of a ``pin.Model`` with loop-closure constraints (README: Robots).
 
     Parameters
     ----------
