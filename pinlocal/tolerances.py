@@ -5,7 +5,7 @@ change the answer.  Floating models use these numbers and nothing else: every fl
 zero, root or membership decision of the package reads its threshold from a
 :class:`Tolerances` (bottom layer: no pinlocal imports).
 
-``--tol`` / ``tol=`` sets :attr:`Tolerances.rank` and :attr:`Tolerances.zero` (README: Units); the
+``--tol`` / ``tol=`` sets :attr:`Tolerances.rank` and :attr:`Tolerances.zero` (README: Command line); the
 other fields are the inner thresholds of the algorithms, with the defaults below.
 
 Examples

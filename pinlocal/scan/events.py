@@ -1,7 +1,7 @@
 """Singularity monitors along a path and the location of their events (``pinlocal scan``).
 
 Monitored matrices at a closed configuration ``q`` (all made dimensionless with the model's
-characteristic length, README: Units: rows ``v / L``, prismatic columns ``* L``):
+characteristic length (README: "Units"): rows ``v / L``, prismatic columns ``* L``):
 
 * ``"J"`` -- the constraint Jacobian ``J(q)`` (seed eq. J), ``6 gamma x n``: a rank drop below its
   generic value on the path is a constraint / kinematic singularity (bifurcations among them);
