@@ -21,13 +21,13 @@ coprime factors:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import combinations_with_replacement
 from typing import Callable, Sequence
 
 import flint
 import numpy as np
 
 from ..rings import to_fmpq
+from ..rings.floating import monomials as _monomial_array
 from ..tolerances import Tolerances
 
 __all__ = ["FormFactors", "factor_form", "numeric_linear_factors"]
@@ -53,14 +53,9 @@ def mul(a: dict, b: dict) -> dict:
 
 
 def monomials(d: int, k: int) -> list[tuple]:
-    """Exponent tuples of the monomials of degree ``k`` in ``d`` variables."""
-    out = []
-    for idx in combinations_with_replacement(range(d), k):
-        e = [0] * d
-        for i in idx:
-            e[i] += 1
-        out.append(tuple(e))
-    return out
+    """Exponent tuples of the monomials of degree ``k`` in ``d`` variables (the order of
+    :func:`pinlocal.rings.floating.monomials`, as tuples for dict keys)."""
+    return [tuple(int(x) for x in row) for row in _monomial_array(d, k)]
 
 
 def symmetric(G: dict, d: int) -> np.ndarray:
